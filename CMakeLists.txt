@@ -1,0 +1,54 @@
+cmake_minimum_required(VERSION 3.24)
+project(bubbly VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# CUDA is optional at configure time: on when nvcc is found.
+include(CheckLanguage)
+check_language(CUDA)
+if(CMAKE_CUDA_COMPILER)
+  set(_bubbly_cuda_default ON)
+else()
+  set(_bubbly_cuda_default OFF)
+endif()
+option(BUBBLY_ENABLE_CUDA "Build the CUDA backend" ${_bubbly_cuda_default})
+option(BUBBLY_BUILD_TESTS "Build the test suite" ON)
+option(BUBBLY_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
+
+find_package(SUNDIALS REQUIRED COMPONENTS cvode)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(fmt REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(benchmark REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+
+add_library(bubbly_warnings INTERFACE)
+target_compile_options(bubbly_warnings INTERFACE
+  $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion>
+  $<$<AND:$<COMPILE_LANGUAGE:CXX>,$<BOOL:${BUBBLY_WARNINGS_AS_ERRORS}>>:-Werror>)
+
+# The repository root is the include root: headers are included as "physics/tait.hpp".
+add_library(bubbly_physics INTERFACE)
+target_include_directories(bubbly_physics INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+
+add_subdirectory(solvers)
+add_subdirectory(framework)
+if(BUBBLY_ENABLE_CUDA)
+  enable_language(CUDA)
+  add_subdirectory(gpu)
+endif()
+add_subdirectory(app)
+
+if(BUBBLY_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

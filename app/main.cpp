@@ -1,0 +1,87 @@
+// The bubbly command: run a scene, print the scene keys, run benchmarks. Exit codes follow
+// design.md: 0 ok, 1 other error, 2 bad scene or usage, 3 a run stopped by a failed particle.
+#include <CLI/CLI.hpp>
+#include <fmt/core.h>
+
+#include <filesystem>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "framework/errors.hpp"
+#include "framework/log.hpp"
+#include "framework/registry.hpp"
+
+namespace bubbly {
+int run_bench(const std::string& suite, std::vector<std::string> passthrough, const Log& log);
+}
+
+namespace {
+
+int run_scene(const std::string& file, std::string out_dir,
+              const std::vector<std::string>& overrides, bool quiet) {
+  using namespace bubbly;
+  const Log log(quiet ? Log::Level::warning : Log::Level::info);
+  const Registry registry = builtin_registry();
+  Scene scene = registry.load(file, overrides);
+  auto sim = registry.build(scene, log);
+  if (out_dir.empty()) out_dir = (std::filesystem::path("out") / scene.name()).string();
+  log.info("bubbly: running {} -> {}", file, out_dir);
+  const RunSummary r = sim->run(out_dir, !quiet);
+  if (r.status != "ok") {
+    log.error("{} (snapshots so far are in {})", RunFailure::describe(r.failure), out_dir);
+    return exit_run_failed;
+  }
+  log.info("bubbly: done, {} steps in {:.2f} s", r.steps, r.wall_seconds);
+  return exit_ok;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"bubbly: decompression of bubbly liquids with SPH and per-particle stiff ODEs"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "bubbly 0.1.0");
+
+  auto* run = app.add_subcommand("run", "run a scene file");
+  std::string scene_file, out_dir;
+  std::vector<std::string> overrides;
+  bool quiet = false;
+  run->add_option("SCENE", scene_file, "scene file (TOML)")->required();
+  run->add_option("-o,--output", out_dir, "output folder (default out/<scene name>)");
+  run->add_option("--set", overrides, "override a scene key: table.key=value (repeatable)");
+  run->add_flag("-q,--quiet", quiet, "no progress line, warnings and errors only");
+
+  auto* keys = app.add_subcommand("keys", "print every scene key (Markdown, docs/scene-keys.md)");
+
+  auto* bench = app.add_subcommand("bench", "performance figures (Google Benchmark, JSON with "
+                                            "--benchmark_format=json)");
+  std::string suite = "sph";
+  std::vector<std::string> passthrough;
+  bench->add_option("SUITE", suite, "what to measure: sph, ode")
+      ->check(CLI::IsMember({"sph", "ode"}));
+  bench->allow_extras();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : bubbly::exit_bad_scene;
+  }
+
+  try {
+    if (*run) return run_scene(scene_file, out_dir, overrides, quiet);
+    if (*keys) {
+      std::cout << bubbly::builtin_registry().keys_markdown();
+      return bubbly::exit_ok;
+    }
+    if (*bench) return bubbly::run_bench(suite, bench->remaining(), bubbly::Log());
+  } catch (const bubbly::SceneError& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return bubbly::exit_bad_scene;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return bubbly::exit_error;
+  }
+  return bubbly::exit_ok;
+}

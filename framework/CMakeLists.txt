@@ -1,0 +1,8 @@
+# Modules, scene loading, the scheduler, output: everything between the laws and the command.
+add_library(bubbly_framework STATIC
+  keys.cpp scene.cpp fields.cpp closures.cpp sph_hydro.cpp scheduler.cpp output.cpp
+  progress.cpp particle_simulation.cpp registry.cpp)
+target_link_libraries(bubbly_framework
+  PUBLIC bubbly_physics bubbly_solvers tomlplusplus::tomlplusplus fmt::fmt
+  PRIVATE bubbly_warnings HDF5::HDF5 nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+target_compile_definitions(bubbly_framework PUBLIC TOML_EXCEPTIONS=1)

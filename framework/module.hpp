@@ -1,0 +1,54 @@
+#pragma once
+// The module interface. A module adapts physics laws to particle fields: it declares the
+// fields it reads and writes, takes pointers to them once they exist, and then either derives
+// fields pointwise (a Closure, such as the equation of state) or advances the state over a
+// time step (an Operator, composed by the scheduler's splitting). Virtual calls happen once
+// per stage, never per particle.
+#include <cstddef>
+#include <limits>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "framework/fields.hpp"
+
+namespace bubbly {
+
+/// Named global sums a module contributes to probes.csv (mass, momentum, energy terms...).
+using Sums = std::vector<std::pair<std::string, double>>;
+
+class Module {
+ public:
+  virtual ~Module() = default;
+  virtual std::string name() const = 0;
+  virtual std::vector<FieldUse> fields() const = 0;
+  /// Called once the store is allocated: take pointers to the fields used.
+  virtual void bind(ParticleStore& store) = 0;
+  /// Global sums at the current state, appended to `out`.
+  virtual void sums(Sums& /*out*/) const {}
+};
+
+/// Derives fields pointwise from others: p and the signal speed c from rho (and K, R).
+class Closure : public Module {
+ public:
+  /// Evaluates particles [0, n) of the bound store.
+  virtual void evaluate(std::size_t n) = 0;
+  /// The mixture density in equilibrium at pressure p (initial state of a layer).
+  virtual double equilibrium_density(double p) const = 0;
+  /// Specific elastic energy of particle i relative to the outside pressure p_out, J/kg.
+  virtual double specific_energy(std::size_t i, double p_out) const = 0;
+};
+
+/// Advances part of the state over one step; the scheduler composes operators.
+class Operator : public Module {
+ public:
+  /// Sets initial values of the fields this operator writes.
+  virtual void initialise(double /*t0*/) {}
+  virtual void advance(double t, double dt) = 0;
+  /// The largest stable step at the current state (CFL for the hydrodynamics).
+  virtual double stable_step() const { return std::numeric_limits<double>::infinity(); }
+  /// Called after every complete step, whatever the splitting (counters, checks).
+  virtual void finish_step(double /*t*/) {}
+};
+
+}  // namespace bubbly

@@ -1,0 +1,214 @@
+#include "framework/output.hpp"
+
+#include <fmt/format.h>
+#include <hdf5.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <stdexcept>
+
+namespace bubbly {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string snapshot_name(std::size_t k) { return fmt::format("{:06d}", k); }
+
+void check(herr_t status, const char* what) {
+  if (status < 0) throw std::runtime_error(std::string("HDF5: ") + what + " failed");
+}
+
+void write_dataset(hid_t file, const std::string& name, const double* data, hsize_t rows,
+                   hsize_t cols, bool matrix) {
+  const hsize_t dims[2] = {rows, cols};
+  hid_t space = H5Screate_simple(matrix ? 2 : 1, dims, nullptr);
+  hid_t set = H5Dcreate2(file, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT,
+                         H5P_DEFAULT);
+  if (set < 0) throw std::runtime_error("HDF5: cannot create dataset " + name);
+  check(H5Dwrite(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "write");
+  H5Dclose(set);
+  H5Sclose(space);
+}
+
+void write_time_attribute(hid_t object, double t) {
+  hid_t space = H5Screate(H5S_SCALAR);
+  hid_t attr = H5Acreate2(object, "time", H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT);
+  check(H5Awrite(attr, H5T_NATIVE_DOUBLE, &t), "attribute");
+  H5Aclose(attr);
+  H5Sclose(space);
+}
+
+}  // namespace
+
+void write_file_atomically(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw std::runtime_error("cannot write " + tmp);
+    out << text;
+    out.flush();
+    if (!out) throw std::runtime_error("cannot write " + tmp);
+  }
+  fs::rename(tmp, path);
+}
+
+RunOutput::RunOutput(std::string dir, const Scene& scene, const ParticleStore& store,
+                     std::vector<const Module*> modules, std::vector<std::size_t> probes,
+                     int dimension, bool progress)
+    : dir_(std::move(dir)), scene_(scene), store_(store), modules_(std::move(modules)),
+      probes_(std::move(probes)), dim_(dimension),
+      progress_(0.0, scene.real("t_end"), progress) {
+  fs::create_directories(fs::path(dir_) / "snapshots");
+  // Stale results of an earlier run in the same folder would be mixed with ours.
+  for (const char* f : {"snapshots.h5", "snapshots.xdmf", "probes.csv", "summary.json"})
+    fs::remove(fs::path(dir_) / f);
+  for (const auto& e : fs::directory_iterator(fs::path(dir_) / "snapshots")) fs::remove(e.path());
+  std::ostringstream toml_text;
+  toml_text << "# scene as resolved: defaults and --set applied\n" << scene.resolved() << "\n";
+  write_file_atomically((fs::path(dir_) / "scene.toml").string(), toml_text.str());
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors are reported by return codes
+  write_master();
+}
+
+RunOutput::~RunOutput() {
+  if (probes_file_) std::fclose(probes_file_);
+}
+
+void RunOutput::series(double t) {
+  Sums sums;
+  for (const auto* m : modules_) m->sums(sums);
+  std::vector<const FieldSpec*> scalars;
+  for (const auto* f : store_.fields())
+    if (f->components == 1 || f->name == "x" || f->name == "v") scalars.push_back(f);
+  if (!probes_file_) {
+    probes_file_ = std::fopen((fs::path(dir_) / "probes.csv").c_str(), "w");
+    if (!probes_file_) throw std::runtime_error("cannot write probes.csv in " + dir_);
+    std::string header = "t";
+    for (const auto& [name, value] : sums) header += "," + name;
+    for (std::size_t p : probes_)
+      for (const auto* f : scalars) header += fmt::format(",{}_{}", f->name, p);
+    fmt::print(probes_file_, "{}\n", header);
+  }
+  std::string row = fmt::format("{:.10e}", t);
+  for (const auto& [name, value] : sums) row += fmt::format(",{:.12e}", value);
+  for (std::size_t p : probes_)
+    for (const auto* f : scalars) row += fmt::format(",{:.12e}", store_.data(f->name)[p]);
+  fmt::print(probes_file_, "{}\n", row);
+  std::fflush(probes_file_);  // a crash keeps every finished row
+}
+
+void RunOutput::snapshot(double t) {
+  const std::size_t k = snapshot_times_.size();
+  const fs::path final_path = fs::path(dir_) / "snapshots" / (snapshot_name(k) + ".h5");
+  const fs::path tmp_path = final_path.string() + ".tmp";
+  const hsize_t n = store_.size();
+  hid_t file = H5Fcreate(tmp_path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (file < 0) throw std::runtime_error("cannot create " + tmp_path.string());
+  write_time_attribute(file, t);
+  std::vector<double> rows;
+  for (const auto* f : store_.fields()) {
+    if (!f->output) continue;
+    const double* d = store_.data(f->name);
+    const auto comps = static_cast<hsize_t>(f->components);
+    if (comps == 1 && !f->vector) {
+      write_dataset(file, f->name, d, n, 1, false);
+      continue;
+    }
+    // Stored component-major, written N x components.
+    rows.assign(n * comps, 0.0);
+    for (hsize_t i = 0; i < n; ++i)
+      for (hsize_t c = 0; c < comps; ++c) rows[i * comps + c] = d[c * n + i];
+    write_dataset(file, f->name, rows.data(), n, comps, true);
+  }
+  if (dim_ < 3) {  // viewers want 3D points
+    rows.assign(n * 3, 0.0);
+    const double* x = store_.data("x");
+    for (hsize_t i = 0; i < n; ++i)
+      for (int c = 0; c < dim_; ++c) rows[i * 3 + static_cast<hsize_t>(c)] = x[c * n + i];
+    write_dataset(file, "xyz", rows.data(), n, 3, true);
+  }
+  check(H5Fflush(file, H5F_SCOPE_GLOBAL), "flush");
+  H5Fclose(file);
+  fs::rename(tmp_path, final_path);
+  snapshot_times_.push_back(t);
+  write_master();
+}
+
+void RunOutput::write_master() {
+  // snapshots.h5 only links the finished files; it is itself replaced atomically.
+  const fs::path path = fs::path(dir_) / "snapshots.h5";
+  const std::string tmp = path.string() + ".tmp";
+  hid_t file = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (file < 0) throw std::runtime_error("cannot create " + tmp);
+  hid_t group = H5Gcreate2(file, "snapshots", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  for (std::size_t k = 0; k < snapshot_times_.size(); ++k) {
+    const std::string target = "snapshots/" + snapshot_name(k) + ".h5";
+    check(H5Lcreate_external(target.c_str(), "/", group, snapshot_name(k).c_str(), H5P_DEFAULT,
+                             H5P_DEFAULT),
+          "external link");
+  }
+  H5Gclose(group);
+  H5Fclose(file);
+  fs::rename(tmp, path);
+
+  // XDMF: a temporal collection of polyvertex grids over the same files.
+  std::string x;
+  x += "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n<Domain>\n";
+  x += "<Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  const std::size_t n = store_.size();
+  for (std::size_t k = 0; k < snapshot_times_.size(); ++k) {
+    const std::string file_name = "snapshots/" + snapshot_name(k) + ".h5";
+    x += fmt::format("<Grid Name=\"{}\" GridType=\"Uniform\">\n<Time Value=\"{:.12e}\"/>\n",
+                     snapshot_name(k), snapshot_times_[k]);
+    x += fmt::format("<Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{}\"/>\n", n);
+    x += fmt::format(
+        "<Geometry GeometryType=\"XYZ\"><DataItem Dimensions=\"{} 3\" NumberType=\"Float\" "
+        "Precision=\"8\" Format=\"HDF\">{}:/{}</DataItem></Geometry>\n",
+        n, file_name, dim_ < 3 ? "xyz" : "x");
+    for (const auto* f : store_.fields()) {
+      if (!f->output) continue;
+      const bool vec = f->vector || f->components > 1;
+      x += fmt::format(
+          "<Attribute Name=\"{}\" AttributeType=\"{}\" Center=\"Node\"><DataItem "
+          "Dimensions=\"{}{}\" NumberType=\"Float\" Precision=\"8\" "
+          "Format=\"HDF\">{}:/{}</DataItem></Attribute>\n",
+          f->name, f->components == 3 ? "Vector" : f->components == 1 ? "Scalar" : "Matrix", n, vec ? fmt::format(" {}", f->components) : "",
+          file_name, f->name);
+    }
+    x += "</Grid>\n";
+  }
+  x += "</Grid>\n</Domain>\n</Xdmf>\n";
+  write_file_atomically((fs::path(dir_) / "snapshots.xdmf").string(), x);
+}
+
+void RunOutput::write_summary(const RunSummary& r) {
+  progress_.finish();
+  nlohmann::ordered_json j;
+  j["scene"] = scene_.name();
+  j["status"] = r.status;
+  if (r.status != "ok") {
+    j["failure"] = {{"particle", r.failure.particle},
+                    {"time", r.failure.time},
+                    {"quantity", r.failure.quantity},
+                    {"reason", r.failure.reason}};
+  }
+  j["particles"] = store_.size();
+  j["steps"] = r.steps;
+  j["t_end"] = scene_.real("t_end");
+  j["t_reached"] = r.t_reached;
+  j["wall_seconds"] = r.wall_seconds;
+  j["particle_steps_per_second"] =
+      r.wall_seconds > 0 ? static_cast<double>(r.steps) * static_cast<double>(store_.size()) /
+                               r.wall_seconds
+                         : 0.0;
+  j["snapshots"] = snapshot_times_;
+  Sums sums;
+  for (const auto* m : modules_) m->sums(sums);
+  for (const auto& [name, value] : sums) j["final"][name] = value;
+  write_file_atomically((fs::path(dir_) / "summary.json").string(), j.dump(2) + "\n");
+}
+
+}  // namespace bubbly

@@ -1,0 +1,57 @@
+#pragma once
+// A run's output folder (design.md): snapshots (one HDF5 file per output time, written under a
+// temporary name and renamed, linked from snapshots.h5 by external links, so a crash leaves
+// every finished snapshot readable), snapshots.xdmf, probes.csv, summary.json and the resolved
+// scene.toml.
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "framework/errors.hpp"
+#include "framework/fields.hpp"
+#include "framework/module.hpp"
+#include "framework/progress.hpp"
+#include "framework/scene.hpp"
+#include "framework/scheduler.hpp"
+
+namespace bubbly {
+
+struct RunSummary {
+  std::string status = "ok";
+  Failure failure;  ///< when status is "failed"
+  long steps = 0;
+  double t_reached = 0.0;
+  double wall_seconds = 0.0;
+};
+
+class RunOutput final : public Observer {
+ public:
+  RunOutput(std::string dir, const Scene& scene, const ParticleStore& store,
+            std::vector<const Module*> modules, std::vector<std::size_t> probes, int dimension,
+            bool progress);
+  ~RunOutput() override;
+
+  void series(double t) override;
+  void snapshot(double t) override;
+  void progress(double t, long steps) override { progress_.update(t, steps); }
+  void write_summary(const RunSummary& r);
+  const std::string& dir() const { return dir_; }
+
+ private:
+  void write_master();
+  std::string dir_;
+  const Scene& scene_;
+  const ParticleStore& store_;
+  std::vector<const Module*> modules_;
+  std::vector<std::size_t> probes_;
+  int dim_;
+  std::FILE* probes_file_ = nullptr;
+  std::vector<double> snapshot_times_;
+  ProgressLine progress_;
+};
+
+/// Writes `text` to `path` atomically (temporary file, then rename).
+void write_file_atomically(const std::string& path, const std::string& text);
+
+}  // namespace bubbly

@@ -1,0 +1,97 @@
+#include "framework/particle_simulation.hpp"
+
+#include <chrono>
+#include <cmath>
+
+namespace bubbly {
+
+SchedulerSettings scheduler_settings(const Scene& scene) {
+  SchedulerSettings s;
+  s.t_end = scene.real("t_end");
+  s.times = scene.reals("times");
+  s.dt_out = scene.real("dt_out");
+  if (s.dt_out == 0.0) s.dt_out = s.t_end / 100.0;
+  s.splitting = scene.has("sph.splitting") ? scene.string("sph.splitting") : "lie";
+  return s;
+}
+
+namespace {
+
+std::vector<std::size_t> resolve_probes(const Scene& scene, std::size_t count, double spacing) {
+  std::vector<std::size_t> out;
+  const toml::node* n = scene.node("sph.probes");
+  if (!n) return out;
+  auto add = [&](const toml::node& e) {
+    std::size_t index = 0;
+    if (e.is_integer()) {
+      const auto i = e.as_integer()->get();
+      if (i < 0 || static_cast<std::size_t>(i) >= count)
+        scene.fail("sph.probes", fmt::format("particle index {} is outside 0..{}", i, count - 1));
+      index = static_cast<std::size_t>(i);
+    } else {
+      // A position (m): the particle that starts nearest to it.
+      const double x = e.as_floating_point()->get();
+      const double k = std::floor(x / spacing);
+      if (x < 0 || k >= static_cast<double>(count))
+        scene.fail("sph.probes", fmt::format("position {:g} m is outside the layer", x));
+      index = static_cast<std::size_t>(k);
+    }
+    out.push_back(index);
+  };
+  if (n->is_array())
+    for (const auto& e : *n->as_array()) add(e);
+  else
+    add(*n);
+  return out;
+}
+
+}  // namespace
+
+ParticleSimulation::ParticleSimulation(const Scene& scene)
+    : scene_(scene), settings_(SphSettings::from_scene(scene)),
+      closure_(make_liquid_closure(scene)), sph_(make_sph_operator(settings_, *closure_)),
+      scheduler_(scheduler_settings(scene), {sph_.get()}) {
+  for (const Module* m : modules()) store_.declare(m->name(), m->fields());
+  store_.allocate(sph_->particle_count(), scene.file());
+  closure_->bind(store_);
+  sph_->bind(store_);
+  sph_->initialise(0.0);
+  probes_ = resolve_probes(scene, sph_->particle_count(), settings_.spacing);
+}
+
+std::vector<const Module*> ParticleSimulation::modules() const {
+  return {sph_.get(), closure_.get()};
+}
+
+Sums ParticleSimulation::sums() const {
+  Sums s;
+  for (const Module* m : modules()) m->sums(s);
+  return s;
+}
+
+void ParticleSimulation::run_quiet(long max_steps) {
+  SchedulerSettings s = scheduler_settings(scene_);
+  s.max_steps = max_steps;
+  scheduler_ = Scheduler(s, {sph_.get()});
+  scheduler_.run(0.0, nullptr);
+}
+
+RunSummary ParticleSimulation::run(const std::string& out_dir, bool progress) {
+  RunOutput output(out_dir, scene_, store_, modules(), probes_, settings_.dimension, progress);
+  RunSummary summary;
+  const auto start = std::chrono::steady_clock::now();
+  try {
+    scheduler_.run(0.0, &output);
+  } catch (const RunFailure& f) {
+    summary.status = "failed";
+    summary.failure = f.failure();
+  }
+  summary.steps = scheduler_.steps();
+  summary.t_reached = scheduler_.time();
+  summary.wall_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  output.write_summary(summary);
+  return summary;
+}
+
+}  // namespace bubbly

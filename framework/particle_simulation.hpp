@@ -1,0 +1,46 @@
+#pragma once
+// A run of an SPH scene ("kind = sph"): the store, the closure, the operators and the
+// scheduler, composed from the scene. A case never writes its own time loop.
+#include <memory>
+#include <vector>
+
+#include "framework/closures.hpp"
+#include "framework/fields.hpp"
+#include "framework/registry.hpp"
+#include "framework/scheduler.hpp"
+#include "framework/sph_hydro.hpp"
+
+namespace bubbly {
+
+class ParticleSimulation final : public Simulation {
+ public:
+  explicit ParticleSimulation(const Scene& scene);
+
+  RunSummary run(const std::string& out_dir, bool progress) override;
+  /// Runs to t_end (or `max_steps`) with no output: tests and benchmarks.
+  void run_quiet(long max_steps = -1);
+
+  ParticleStore& store() { return store_; }
+  SphOperator& sph() { return *sph_; }
+  Closure& closure() { return *closure_; }
+  const Scheduler& scheduler() const { return scheduler_; }
+  const Scene& scene() const { return scene_; }
+  /// Global sums of every module (mass, momentum, energy terms...).
+  Sums sums() const;
+  /// The probe particles the scene asked for.
+  const std::vector<std::size_t>& probes() const { return probes_; }
+
+ private:
+  std::vector<const Module*> modules() const;
+  Scene scene_;
+  SphSettings settings_;
+  ParticleStore store_;
+  std::unique_ptr<Closure> closure_;
+  std::unique_ptr<SphOperator> sph_;
+  std::vector<std::size_t> probes_;
+  Scheduler scheduler_;
+};
+
+SchedulerSettings scheduler_settings(const Scene& scene);
+
+}  // namespace bubbly

@@ -1,0 +1,165 @@
+#include "framework/registry.hpp"
+
+#include <fmt/format.h>
+
+#include "framework/particle_simulation.hpp"
+
+namespace bubbly {
+
+namespace {
+
+ModuleKeys run_keys() {
+  ModuleKeys m{"run", "Every scene: what it is, how long it runs, what it writes, where it runs.",
+               {}, {}};
+  auto& k = m.keys;
+  k.push_back(KeySpec::string("", "name", {}, "scene name (empty: the file name without .toml)")
+                  .fallback(std::string("")));
+  k.push_back(KeySpec::string("", "kind", {"sph"}, "what the scene simulates"));
+  k.push_back(KeySpec::real("", "t_end", "s", "end time").above(0));
+  k.push_back(KeySpec::real_list("", "times", "s", "snapshot times (written to snapshots.h5)")
+                  .at_least(0)
+                  .fallback(std::vector<double>{}));
+  k.push_back(KeySpec::real("", "dt_out", "s",
+                            "interval of the time series (probes.csv); 0: t_end/100")
+                  .at_least(0)
+                  .fallback(0.0));
+  k.push_back(KeySpec::string("", "backend", {"cpu"}, "where the run executes")
+                  .fallback(std::string("cpu")));
+  k.push_back(KeySpec::integer("", "threads", "CPU threads (OpenMP)").at_least(1).fallback(1L));
+  return m;
+}
+
+ModuleKeys sph_keys() {
+  ModuleKeys m{"sph", "SPH hydrodynamics of a layer: wall at x = 0, free boundary at x = length.",
+               {{"", "kind", {"sph"}}}, {}};
+  auto& k = m.keys;
+  const std::string t = "sph";
+  k.push_back(KeySpec::integer(t, "dimension", "space dimension").at_least(1).at_most(3).fallback(1L));
+  k.push_back(KeySpec::real(t, "length", "m", "layer thickness").above(0));
+  k.push_back(KeySpec::real(t, "spacing", "m", "initial particle spacing").above(0));
+  k.push_back(KeySpec::real(t, "h_factor", "", "smoothing length h / spacing")
+                  .at_least(1.0)
+                  .at_most(3.0)
+                  .fallback(1.3));
+  k.push_back(KeySpec::string(t, "kernel", {"cubic_spline", "wendland_c2"}, "smoothing kernel")
+                  .fallback(std::string("cubic_spline")));
+  k.push_back(KeySpec::string(t, "density", {"continuity", "summation"},
+                              "how the density that drives the dynamics is obtained")
+                  .fallback(std::string("continuity")));
+  k.push_back(KeySpec::string(t, "kernel_correction", {"lattice", "none"},
+                              "normalise the kernel gradient by its lattice moment M1 (and the "
+                              "kernel by M0), so that the wall's force is exact")
+                  .fallback(std::string("lattice")));
+  k.push_back(KeySpec::string(t, "time_integrator", {"predictor_corrector", "verlet"},
+                              "second-order time integrator: one neighbour sweep per step, or "
+                              "symplectic drift-kick-drift with two")
+                  .fallback(std::string("predictor_corrector")));
+  k.push_back(KeySpec::real(t, "cfl", "", "Courant number: dt = cfl h / max signal speed")
+                  .above(0)
+                  .at_most(1.0)
+                  .fallback(0.3));
+  k.push_back(KeySpec::real(t, "alpha", "", "Monaghan artificial viscosity, linear term")
+                  .at_least(0)
+                  .fallback(1.0));
+  k.push_back(KeySpec::real(t, "beta", "", "Monaghan artificial viscosity, quadratic term")
+                  .at_least(0)
+                  .fallback(2.0));
+  k.push_back(KeySpec::real(t, "p_initial", "Pa", "initial pressure of the layer").above(0));
+  k.push_back(KeySpec::real(t, "p_ambient", "Pa", "pressure at the free boundary from t = 0")
+                  .at_least(0)
+                  .fallback(101325.0));
+  k.push_back(KeySpec::string(t, "left_boundary", {"wall", "free"},
+                              "boundary at x = 0: rigid wall (mirror particles) or free")
+                  .fallback(std::string("wall")));
+  k.push_back(KeySpec::real_list(t, "probes", "",
+                                 "particles recorded in probes.csv: integers are particle "
+                                 "indices, numbers with a point initial positions (m)")
+                  .at_least(0)
+                  .typed(KeyType::number_or_list)
+                  .fallback(std::vector<double>{}));
+  return m;
+}
+
+ModuleKeys eos_keys() {
+  ModuleKeys m{"eos", "Liquid equation of state (Tait, own reference state) and the closure.",
+               {{"", "kind", {"sph"}}}, {}};
+  auto& k = m.keys;
+  k.push_back(KeySpec::string("eos", "closure", {"tait", "cutoff"},
+                              "tait: single-phase Tait, tension allowed; cutoff: p = p_void "
+                              "where rho < rho0")
+                  .fallback(std::string("tait")));
+  k.push_back(KeySpec::real("eos", "p_ref", "Pa", "Tait reference pressure").at_least(0).fallback(101325.0));
+  k.push_back(KeySpec::real("eos", "rho0", "kg/m^3", "liquid density at p_ref").above(0).fallback(1000.0));
+  k.push_back(KeySpec::real("eos", "c0", "m/s", "liquid sound speed at p_ref").above(0).fallback(1500.0));
+  k.push_back(KeySpec::real("eos", "n", "", "Tait exponent").above(1).fallback(7.0));
+  return m;
+}
+
+ModuleKeys cutoff_keys() {
+  ModuleKeys m{"eos.cutoff", "Pressure where the liquid would be in tension.",
+               {{"", "kind", {"sph"}}, {"eos", "closure", {"cutoff"}}}, {}};
+  m.keys.push_back(KeySpec::real("eos", "p_void", "Pa", "pressure where rho < rho0 (absolute)")
+                       .at_least(0)
+                       .fallback(0.0));
+  return m;
+}
+
+}  // namespace
+
+void validate_run_keys(const Scene& scene) {
+  const double t_end = scene.real("t_end");
+  for (double t : scene.reals("times"))
+    if (t > t_end)
+      scene.fail("times", fmt::format("snapshot time {:g} s is beyond t_end = {:g} s", t, t_end));
+  if (scene.real("dt_out") > t_end)
+    scene.fail("dt_out", fmt::format("series interval {:g} s is longer than t_end = {:g} s",
+                                     scene.real("dt_out"), t_end));
+}
+
+std::unique_ptr<Simulation> Registry::build(const Scene& scene, const Log& log) const {
+  validate_run_keys(scene);
+  const std::string kind = scene.string("kind");
+  auto it = kinds_.find(kind);
+  if (it == kinds_.end()) scene.fail("kind", "no builder for kind '" + kind + "'");
+  return it->second(scene, log);
+}
+
+std::string Registry::keys_markdown() const {
+  std::string s =
+      "# Scene keys\n\n"
+      "Generated from the modules' own declarations by `bubbly keys`; a test fails when this "
+      "file is stale. A key is accepted only when the module that declares it is active in the "
+      "scene. Keys of the top level are written before any `[table]`.\n";
+  for (const auto& m : modules_) {
+    std::string when;
+    for (const auto& w : m.when) {
+      std::string vals;
+      for (const auto& v : w.values) vals += (vals.empty() ? "" : " or ") + fmt::format("`\"{}\"`", v);
+      when += (when.empty() ? "" : " and ") +
+              fmt::format("`{}` = {}", w.table.empty() ? w.key : w.table + "." + w.key, vals);
+    }
+    s += fmt::format("\n## {}\n\n{}\nActive: {}.\n\n", m.module, m.summary,
+                     when.empty() ? "always" : when);
+    s += "| key | type | unit | default | allowed | meaning |\n";
+    s += "| --- | --- | --- | --- | --- | --- |\n";
+    for (const auto& k : m.keys)
+      s += fmt::format("| `{}` | {} | {} | {} | {} | {} |\n", k.path(), k.type_name(),
+                       k.unit.empty() ? "-" : k.unit, k.default_text(),
+                       k.range_text().empty() ? "-" : k.range_text(), k.meaning);
+  }
+  return s;
+}
+
+Registry builtin_registry() {
+  Registry r;
+  r.declare(run_keys());
+  r.declare(sph_keys());
+  r.declare(eos_keys());
+  r.declare(cutoff_keys());
+  r.add_kind("sph", [](const Scene& scene, const Log&) -> std::unique_ptr<Simulation> {
+    return std::make_unique<ParticleSimulation>(scene);
+  });
+  return r;
+}
+
+}  // namespace bubbly

@@ -1,0 +1,71 @@
+#include "framework/scheduler.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace bubbly {
+
+Scheduler::Scheduler(SchedulerSettings settings, std::vector<Operator*> operators)
+    : s_(std::move(settings)), ops_(std::move(operators)) {
+  std::sort(s_.times.begin(), s_.times.end());
+}
+
+void Scheduler::step(double dt) {
+  if (s_.splitting == "strang" && ops_.size() > 1) {
+    const std::size_t last = ops_.size() - 1;
+    for (std::size_t k = 0; k < last; ++k) ops_[k]->advance(t_, 0.5 * dt);
+    ops_[last]->advance(t_, dt);
+    for (std::size_t k = last; k-- > 0;) ops_[k]->advance(t_ + 0.5 * dt, 0.5 * dt);
+  } else {
+    for (auto* op : ops_) op->advance(t_, dt);
+  }
+}
+
+void Scheduler::run(double t0, Observer* observer) {
+  t_ = t0;
+  steps_ = 0;
+  std::size_t next_snapshot = 0;
+  while (next_snapshot < s_.times.size() && s_.times[next_snapshot] < t0) ++next_snapshot;
+  long series_index = 0;
+  auto series_time = [&](long k) { return t0 + static_cast<double>(k) * s_.dt_out; };
+
+  auto emit = [&]() {
+    if (!observer) return;
+    if (s_.dt_out > 0 && t_ >= series_time(series_index)) {
+      observer->series(t_);
+      while (series_time(series_index) <= t_) ++series_index;
+    }
+    while (next_snapshot < s_.times.size() && s_.times[next_snapshot] <= t_) {
+      observer->snapshot(t_);
+      ++next_snapshot;
+    }
+    observer->progress(t_, steps_);
+  };
+  emit();
+
+  while (t_ < s_.t_end && (s_.max_steps < 0 || steps_ < s_.max_steps)) {
+    double dt = std::numeric_limits<double>::infinity();
+    for (auto* op : ops_) dt = std::min(dt, op->stable_step());
+    // Land exactly on the next output time; split the last two steps evenly rather than
+    // leave a sliver.
+    double target = s_.t_end;
+    if (next_snapshot < s_.times.size()) target = std::min(target, s_.times[next_snapshot]);
+    if (observer && s_.dt_out > 0) target = std::min(target, series_time(series_index));
+    bool land = false;
+    if (t_ + dt >= target - 1e-9 * dt) {
+      dt = target - t_;
+      land = true;
+    } else if (t_ + 2.0 * dt > target) {
+      dt = 0.5 * (target - t_);
+    }
+    step(dt);
+    t_ = land ? target : t_ + dt;
+    last_dt_ = dt;
+    ++steps_;
+    for (auto* op : ops_) op->finish_step(t_);
+    emit();
+  }
+}
+
+}  // namespace bubbly

@@ -1,0 +1,46 @@
+#pragma once
+// The splitting scheduler: owns the time loop. Each step it asks every operator for its stable
+// step (the CFL controller), lands exactly on output times, composes the operators with Lie
+// (A B) or Strang (A/2 B A/2) splitting, and tells the observer what happened.
+#include <string>
+#include <vector>
+
+#include "framework/module.hpp"
+
+namespace bubbly {
+
+struct SchedulerSettings {
+  double t_end = 0.0;
+  std::vector<double> times;  ///< snapshot times, sorted
+  double dt_out = 0.0;        ///< series interval; 0: no series
+  std::string splitting = "lie";
+  long max_steps = -1;  ///< stop after this many steps (benchmarks); -1: until t_end
+};
+
+class Observer {
+ public:
+  virtual ~Observer() = default;
+  virtual void series(double /*t*/) {}
+  virtual void snapshot(double /*t*/) {}
+  virtual void progress(double /*t*/, long /*steps*/) {}
+};
+
+class Scheduler {
+ public:
+  Scheduler(SchedulerSettings settings, std::vector<Operator*> operators);
+
+  /// Runs from t0 to t_end (or max_steps); throws RunFailure from an operator's checks.
+  void run(double t0, Observer* observer);
+  long steps() const { return steps_; }
+  double time() const { return t_; }
+  double last_step() const { return last_dt_; }
+
+ private:
+  void step(double dt);
+  SchedulerSettings s_;
+  std::vector<Operator*> ops_;
+  long steps_ = 0;
+  double t_ = 0.0, last_dt_ = 0.0;
+};
+
+}  // namespace bubbly

@@ -1,0 +1,428 @@
+#include "framework/sph_hydro.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "framework/cell_list.hpp"
+#include "framework/errors.hpp"
+#include "physics/kernels.hpp"
+#include "physics/sph_equations.hpp"
+
+namespace bubbly {
+
+SphSettings SphSettings::from_scene(const Scene& scene) {
+  SphSettings s;
+  s.dimension = static_cast<int>(scene.integer("sph.dimension"));
+  s.length = scene.real("sph.length");
+  s.spacing = scene.real("sph.spacing");
+  s.h_factor = scene.real("sph.h_factor");
+  s.kernel = scene.string("sph.kernel");
+  s.density = scene.string("sph.density");
+  s.time_integrator = scene.string("sph.time_integrator");
+  s.kernel_correction = scene.string("sph.kernel_correction");
+  s.left_boundary = scene.string("sph.left_boundary");
+  s.cfl = scene.real("sph.cfl");
+  s.alpha = scene.real("sph.alpha");
+  s.beta = scene.real("sph.beta");
+  s.p_initial = scene.real("sph.p_initial");
+  s.p_ambient = scene.real("sph.p_ambient");
+  s.threads = static_cast<int>(scene.integer("threads"));
+  const double cells = s.length / s.spacing;
+  if (std::abs(cells - std::round(cells)) > 1e-6 * cells)
+    scene.fail("sph.spacing", fmt::format("the layer length {:g} m must be a whole number of "
+                                          "spacings; {:g} m gives {:.4f}",
+                                          s.length, s.spacing, cells));
+  if (std::round(cells) < 2) scene.fail("sph.spacing", "the layer needs at least two particles");
+  if (s.dimension != 1)
+    scene.fail("sph.dimension", "only 1D layers are built so far (the SPH code is "
+                                "dimension-generic; 2D/3D scene geometry is not yet written)");
+  return s;
+}
+
+namespace {
+
+template <int D, class Kernel>
+class SphHydro final : public SphOperator {
+ public:
+  SphHydro(const SphSettings& s, Closure& closure)
+      : s_(s), closure_(closure), h_(s.h_factor * s.spacing) {
+    n_ = static_cast<std::size_t>(std::llround(s.length / s.spacing));
+    radius_ = Kernel::support * h_;
+    av_ = {s.alpha, s.beta, 0.01};
+    m1_ = lattice_first_moment();
+    m0_ = lattice_zeroth_moment();
+    const bool correct = s.kernel_correction == "lattice";
+    grad_scale_ = correct ? 1.0 / m1_ : 1.0;
+    value_scale_ = correct ? 1.0 / m0_ : 1.0;
+    summation_ = s.density == "summation";
+    verlet_ = s.time_integrator == "verlet";
+    wall_ = s.left_boundary == "wall";
+  }
+
+  std::string name() const override { return "sph"; }
+
+  std::vector<FieldUse> fields() const override {
+    return {{{"x", "m", D, true, "position", true}, Access::write},
+            {{"v", "m/s", D, true, "velocity", true}, Access::write},
+            {{"m", "kg", 1, true, "particle mass (per unit area in 1D)"}, Access::write},
+            {{"rho", "kg/m^3", 1, true, "mixture density"}, Access::write},
+            {{"p", "Pa", 1, true, "pressure of the medium (absolute)"}, Access::read},
+            {{"c", "m/s", 1, false, "signal speed"}, Access::read}};
+  }
+
+  void bind(ParticleStore& store) override {
+    x_ = store.data("x");
+    v_ = store.data("v");
+    m_ = store.data("m");
+    rho_ = store.data("rho");
+    p_ = store.data("p");
+    c_ = store.data("c");
+    acc_.assign(n_ * D, 0.0);
+    drho_.assign(n_, 0.0);
+    pr2_.assign(n_, 0.0);
+    x0_.assign(n_ * D, 0.0);
+    v0_.assign(n_ * D, 0.0);
+    rho0_.assign(n_, 0.0);
+  }
+
+  std::size_t particle_count() const override { return n_; }
+  double smoothing_length() const override { return h_; }
+  double wall_impulse() const override { return impulse_; }
+  double lattice_gradient_moment() const override { return m1_; }
+
+  void initialise(double /*t0*/) override {
+    const double rho1 = closure_.equilibrium_density(s_.p_initial);
+    const double volume = std::pow(s_.spacing, D);
+    for (std::size_t i = 0; i < n_; ++i) {
+      x_[i] = (static_cast<double>(i) + 0.5) * s_.spacing;
+      for (int k = 1; k < D; ++k) x_[k * n_ + i] = 0.0;
+      for (int k = 0; k < D; ++k) v_[k * n_ + i] = 0.0;
+      rho_[i] = rho1;
+      m_[i] = rho1 * volume;
+    }
+    update_pressure();
+    impulse_ = 0.0;
+    have_rates_ = false;
+  }
+
+  double stable_step() const override {
+    double cmax = 0.0;
+    for (std::size_t i = 0; i < n_; ++i) cmax = std::max(cmax, c_[i]);
+    return s_.cfl * h_ / cmax;
+  }
+
+  void advance(double /*t*/, double dt) override {
+    if (verlet_)
+      step_verlet(dt);
+    else
+      step_predictor_corrector(dt);
+  }
+
+  void finish_step(double t) override {
+    for (std::size_t i = 0; i < n_; ++i) {
+      if (!(rho_[i] > 0.0) || !std::isfinite(rho_[i]))
+        throw RunFailure({static_cast<long>(i), t, "rho", fmt::format("density {}", rho_[i])});
+      for (int k = 0; k < D; ++k)
+        if (!std::isfinite(v_[k * n_ + i]) || !std::isfinite(x_[k * n_ + i]))
+          throw RunFailure({static_cast<long>(i), t, "v", "non-finite velocity or position"});
+    }
+  }
+
+  void sums(Sums& out) const override {
+    double mass = 0, mom = 0, kin = 0, elastic = 0;
+    for (std::size_t i = 0; i < n_; ++i) {
+      double v2 = 0;
+      for (int k = 0; k < D; ++k) v2 += v_[k * n_ + i] * v_[k * n_ + i];
+      mass += m_[i];
+      mom += m_[i] * v_[i];
+      kin += 0.5 * m_[i] * v2;
+      elastic += m_[i] * closure_.specific_energy(i, s_.p_ambient);
+    }
+    out.emplace_back("mass", mass);
+    out.emplace_back("momentum", mom);
+    out.emplace_back("wall_impulse", impulse_);
+    out.emplace_back("E_kinetic", kin);
+    out.emplace_back("E_liquid", elastic);
+  }
+
+  void summation_density(double* out) const override {
+    CellList<D> cells;
+    cells.build(x_, n_, radius_);
+    summation_into(cells, out);
+  }
+
+ private:
+  // --- the lattice moments of model.md §7 -------------------------------------------------
+  // M1 = -sum_k dx^D (k0 dx) dW/dx0(k dx) over the initial lattice: the factor by which the
+  // discrete gradient of a linear field (and so the wall's force) is off. Exactly 1 in the
+  // continuum limit, but a lattice sum that does not converge under refinement.
+  template <typename Fn>
+  double lattice_sum(Fn&& term) const {
+    const int reach = static_cast<int>(std::ceil(radius_ / s_.spacing));
+    const double vol = std::pow(s_.spacing, D);
+    double sum = 0.0;
+    int k[3] = {-reach, -reach, -reach};
+    while (true) {
+      double r2 = 0.0;
+      for (int a = 0; a < D; ++a) r2 += (k[a] * s_.spacing) * (k[a] * s_.spacing);
+      sum += vol * term(std::sqrt(r2), k[0] * s_.spacing);
+      int a = 0;
+      while (a < D && ++k[a] > reach) k[a] = -reach, ++a;
+      if (a == D) break;
+    }
+    return sum;
+  }
+  double lattice_first_moment() const {
+    return lattice_sum([&](double r, double x0) {
+      return r > 0.0 ? -x0 * Kernel::derivative(r, h_) * x0 / r : 0.0;
+    });
+  }
+  double lattice_zeroth_moment() const {
+    return lattice_sum([&](double r, double) { return Kernel::value(r, h_); });
+  }
+
+  // --- state -------------------------------------------------------------------------------
+  void update_pressure() { closure_.evaluate(n_); }
+
+  void save_state() {
+    std::copy(x_, x_ + n_ * D, x0_.begin());
+    std::copy(v_, v_ + n_ * D, v0_.begin());
+    std::copy(rho_, rho_ + n_, rho0_.begin());
+  }
+
+  /// Pressure and density at the current positions, for a momentum sweep.
+  void prepare_momentum(const CellList<D>& cells) {
+    if (summation_) summation_into(cells, rho_);
+    update_pressure();
+    const double pa = s_.p_ambient;
+#pragma omp parallel for num_threads(s_.threads) schedule(static)
+    for (std::size_t i = 0; i < n_; ++i) pr2_[i] = (p_[i] - pa) / (rho_[i] * rho_[i]);
+  }
+
+  // Predictor-corrector (midpoint) with one neighbour sweep per step: the midpoint state is
+  // predicted with the rates of the previous midpoint, the step is taken with the rates there.
+  void step_predictor_corrector(double dt) {
+    CellList<D> cells;
+    if (!have_rates_) {
+      cells.build(x_, n_, radius_);
+      prepare_momentum(cells);
+      sweep<true, true>(cells);
+      have_rates_ = true;
+    }
+    save_state();
+    const double half = 0.5 * dt;
+#pragma omp parallel for num_threads(s_.threads) schedule(static)
+    for (std::size_t i = 0; i < n_; ++i) {
+      for (int k = 0; k < D; ++k) {
+        const std::size_t j = k * n_ + i;
+        x_[j] = x0_[j] + half * v0_[j];
+        v_[j] = v0_[j] + half * acc_[j];
+      }
+      if (!summation_) rho_[i] = rho0_[i] + half * drho_[i];
+    }
+    cells.build(x_, n_, radius_);
+    prepare_momentum(cells);
+    sweep<true, true>(cells);
+    impulse_ += dt * wall_force_;
+#pragma omp parallel for num_threads(s_.threads) schedule(static)
+    for (std::size_t i = 0; i < n_; ++i) {
+      for (int k = 0; k < D; ++k) {
+        const std::size_t j = k * n_ + i;
+        v_[j] = v0_[j] + dt * acc_[j];
+        x_[j] = x0_[j] + half * (v0_[j] + v_[j]);
+      }
+      if (!summation_) rho_[i] = rho0_[i] + dt * drho_[i];
+    }
+    if (summation_) {
+      cells.build(x_, n_, radius_);
+      summation_into(cells, rho_);
+    }
+    update_pressure();
+  }
+
+  // Velocity-Verlet in drift-kick-drift form, with the density drifted like a position: a
+  // symplectic scheme for the acoustic part (rho and v are conjugate there), at the price of
+  // two neighbour sweeps per step (continuity at the ends, momentum at the midpoint).
+  void step_verlet(double dt) {
+    CellList<D> cells;
+    const double half = 0.5 * dt;
+    if (!have_rates_ && !summation_) {
+      cells.build(x_, n_, radius_);
+      sweep<false, true>(cells);
+    }
+    have_rates_ = true;
+#pragma omp parallel for num_threads(s_.threads) schedule(static)
+    for (std::size_t i = 0; i < n_; ++i) {
+      for (int k = 0; k < D; ++k) x_[k * n_ + i] += half * v_[k * n_ + i];
+      if (!summation_) rho_[i] += half * drho_[i];
+    }
+    cells.build(x_, n_, radius_);
+    prepare_momentum(cells);
+    sweep<true, false>(cells);
+    impulse_ += dt * wall_force_;
+#pragma omp parallel for num_threads(s_.threads) schedule(static)
+    for (std::size_t i = 0; i < n_; ++i)
+      for (int k = 0; k < D; ++k) {
+        const std::size_t j = k * n_ + i;
+        v_[j] += dt * acc_[j];
+        x_[j] += half * v_[j];
+      }
+    cells.build(x_, n_, radius_);
+    if (summation_) {
+      summation_into(cells, rho_);
+    } else {
+      sweep<false, true>(cells);
+#pragma omp parallel for num_threads(s_.threads) schedule(static)
+      for (std::size_t i = 0; i < n_; ++i) rho_[i] += half * drho_[i];
+    }
+    update_pressure();
+  }
+
+  // --- neighbour sweeps --------------------------------------------------------------------
+  /// A neighbour j (fluid particle or mirror image) as particle i sees it.
+  struct Partner {
+    double x[D], v[D];
+    double m, rho, pr2, c;
+  };
+
+  /// Adds the pair (i, j) to particle i's rates. `dx` = x_i - x_j.
+  template <bool Momentum, bool Continuity>
+  inline void interact(std::size_t i, const double* dx, const double* dv, double r2, double mj,
+                       double rhoj, double pr2j, double cj, double* a, double& drho) const {
+    const double r = std::sqrt(r2);
+    // grad_i W_ij = F dx, with the lattice correction folded in.
+    const double f = grad_scale_ * Kernel::derivative(r, h_) / r;
+    double v_dot_r = 0.0;
+    for (int k = 0; k < D; ++k) v_dot_r += dv[k] * dx[k];
+    if constexpr (Continuity) drho += mj * f * v_dot_r;
+    if constexpr (Momentum) {
+      const double visc = monaghan_viscosity(av_, v_dot_r, r2, h_, 0.5 * (c_[i] + cj),
+                                             0.5 * (rho_[i] + rhoj));
+      const double s = -mj * (pr2_[i] + pr2j + visc) * f;
+      for (int k = 0; k < D; ++k) a[k] += s * dx[k];
+    }
+  }
+
+  template <bool Momentum, bool Continuity>
+  void sweep(const CellList<D>& cells) {
+    const double r2max = radius_ * radius_;
+    const std::size_t n = n_;
+#pragma omp parallel for num_threads(s_.threads) schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      double a[D] = {};
+      double drho = 0.0;
+      double xi[D], vi[D];
+      for (int k = 0; k < D; ++k) xi[k] = x_[k * n + i], vi[k] = v_[k * n + i];
+      cells.for_each_candidate(x_, i, [&](std::size_t j) {
+        double dx[D], r2 = 0.0;
+        for (int k = 0; k < D; ++k) {
+          dx[k] = xi[k] - x_[k * n + j];
+          r2 += dx[k] * dx[k];
+        }
+        if (r2 >= r2max || j == i) return;
+        double dv[D];
+        for (int k = 0; k < D; ++k) dv[k] = vi[k] - v_[k * n + j];
+        interact<Momentum, Continuity>(i, dx, dv, r2, m_[j], rho_[j], pr2_[j], c_[j], a, drho);
+      });
+      if constexpr (Momentum)
+        for (int k = 0; k < D; ++k) acc_[k * n + i] = a[k];
+      if constexpr (Continuity) drho_[i] = drho;
+    }
+    if (wall_) wall_sweep<Momentum, Continuity>();
+  }
+
+  /// Mirror particles: the image of every particle within the support of the wall x0 = 0,
+  /// with the normal velocity reversed. Their pull on the layer is the wall's force.
+  template <bool Momentum, bool Continuity>
+  void wall_sweep() {
+    const std::size_t n = n_;
+    near_.clear();
+    for (std::size_t i = 0; i < n; ++i)
+      if (x_[i] < radius_) near_.push_back(i);
+    const double r2max = radius_ * radius_;
+    double force = 0.0;
+    for (std::size_t i : near_) {
+      double a[D] = {};
+      double drho = 0.0;
+      for (std::size_t j : near_) {
+        double dx[D], dv[D], r2 = 0.0;
+        for (int k = 0; k < D; ++k) {
+          const double xj = k == 0 ? -x_[j] : x_[k * n + j];
+          const double vj = k == 0 ? -v_[j] : v_[k * n + j];
+          dx[k] = x_[k * n + i] - xj;
+          dv[k] = v_[k * n + i] - vj;
+          r2 += dx[k] * dx[k];
+        }
+        if (r2 >= r2max) continue;
+        interact<Momentum, Continuity>(i, dx, dv, r2, m_[j], rho_[j], pr2_[j], c_[j], a, drho);
+      }
+      if constexpr (Momentum) {
+        for (int k = 0; k < D; ++k) acc_[k * n + i] += a[k];
+        force += m_[i] * a[0];
+      }
+      if constexpr (Continuity) drho_[i] += drho;
+    }
+    if constexpr (Momentum) wall_force_ = force;
+  }
+
+  void summation_into(const CellList<D>& cells, double* out) const {
+    const double r2max = radius_ * radius_;
+    const std::size_t n = n_;
+    std::vector<double> result(n);
+    std::vector<std::size_t> near;
+    if (wall_)
+      for (std::size_t i = 0; i < n; ++i)
+        if (x_[i] < radius_) near.push_back(i);
+#pragma omp parallel for num_threads(s_.threads) schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      double sum = 0.0;
+      cells.for_each_candidate(x_, i, [&](std::size_t j) {
+        double r2 = 0.0;
+        for (int k = 0; k < D; ++k) {
+          const double d = x_[k * n + i] - x_[k * n + j];
+          r2 += d * d;
+        }
+        if (r2 < r2max) sum += m_[j] * Kernel::value(std::sqrt(r2), h_);
+      });
+      if (wall_ && x_[i] < radius_)
+        for (std::size_t j : near) {
+          double r2 = 0.0;
+          for (int k = 0; k < D; ++k) {
+            const double d = x_[k * n + i] - (k == 0 ? -x_[j] : x_[k * n + j]);
+            r2 += d * d;
+          }
+          if (r2 < r2max) sum += m_[j] * Kernel::value(std::sqrt(r2), h_);
+        }
+      result[i] = sum * value_scale_;
+    }
+    std::copy(result.begin(), result.end(), out);
+  }
+
+  SphSettings s_;
+  Closure& closure_;
+  double h_, radius_;
+  std::size_t n_ = 0;
+  MonaghanViscosity av_;
+  double m1_ = 1.0, m0_ = 1.0, grad_scale_ = 1.0, value_scale_ = 1.0;
+  bool summation_ = false, verlet_ = false, wall_ = true, have_rates_ = false;
+  double impulse_ = 0.0, wall_force_ = 0.0;
+  double *x_ = nullptr, *v_ = nullptr, *m_ = nullptr, *rho_ = nullptr, *p_ = nullptr,
+         *c_ = nullptr;
+  std::vector<double> acc_, drho_, pr2_, x0_, v0_, rho0_;
+  std::vector<std::size_t> near_;
+};
+
+}  // namespace
+
+std::unique_ptr<SphOperator> make_sph_operator(const SphSettings& s, Closure& closure) {
+  if (s.dimension == 1) {
+    if (s.kernel == "wendland_c2") return std::make_unique<SphHydro<1, WendlandC2<1>>>(s, closure);
+    return std::make_unique<SphHydro<1, CubicSpline<1>>>(s, closure);
+  }
+  throw std::invalid_argument(fmt::format("no SPH operator for dimension {}", s.dimension));
+}
+
+}  // namespace bubbly

@@ -1,0 +1,51 @@
+#pragma once
+// The SPH hydrodynamics operator: a layer of particles between a rigid wall (mirror
+// particles) at x = 0 and a free boundary at ambient pressure, advanced by a second-order
+// time integrator. Written once for any dimension and kernel (template parameters, chosen by
+// the registry from the scene); the SPH formulation and its choices are in
+// docs/sph-formulation.md.
+#include <memory>
+#include <string>
+
+#include "framework/module.hpp"
+#include "framework/scene.hpp"
+
+namespace bubbly {
+
+struct SphSettings {
+  int dimension = 1;
+  double length = 0.05;       ///< layer thickness, m
+  double spacing = 5e-5;      ///< initial particle spacing, m
+  double h_factor = 1.3;      ///< h / spacing
+  std::string kernel = "cubic_spline";
+  std::string density = "continuity";  ///< or "summation"
+  std::string time_integrator = "predictor_corrector";  ///< or "verlet"
+  std::string kernel_correction = "lattice";            ///< or "none"
+  std::string left_boundary = "wall";                   ///< or "free"
+  double cfl = 0.3;
+  double alpha = 1.0, beta = 2.0;  ///< Monaghan artificial viscosity
+  double p_initial = 1.519875e7;   ///< Pa
+  double p_ambient = 101325.0;     ///< Pa, at the free boundary
+  int threads = 1;
+
+  static SphSettings from_scene(const Scene& scene);
+};
+
+/// What the SPH operator exposes beyond the Operator interface (tests, probes, benchmarks).
+class SphOperator : public Operator {
+ public:
+  virtual std::size_t particle_count() const = 0;
+  virtual double smoothing_length() const = 0;
+  /// Total impulse per unit area the wall has applied since t0 (N s / m^2 in 1D).
+  virtual double wall_impulse() const = 0;
+  /// The lattice first moment M1 of the kernel gradient (model.md §7), before correction.
+  virtual double lattice_gradient_moment() const = 0;
+  /// Recomputes summation density into `out` (the neighbour-count view of the particles,
+  /// also when the dynamics uses the continuity equation).
+  virtual void summation_density(double* out) const = 0;
+};
+
+/// Builds the operator for the settings' dimension and kernel; `closure` must outlive it.
+std::unique_ptr<SphOperator> make_sph_operator(const SphSettings& settings, Closure& closure);
+
+}  // namespace bubbly

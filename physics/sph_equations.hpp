@@ -1,0 +1,30 @@
+#pragma once
+// The pair terms of weakly compressible SPH (J. J. Monaghan, Rep. Prog. Phys. 68 (2005) 1703):
+//
+//   continuity:  d rho_i/dt = sum_j m_j (v_i - v_j) . grad_i W_ij                       (2.34)
+//   momentum:    d v_i/dt   = -sum_j m_j (P_i/rho_i^2 + P_j/rho_j^2 + Pi_ij) grad_i W_ij   (2.25)
+//   viscosity:   Pi_ij = (-alpha c_ij mu_ij + beta mu_ij^2) / rho_ij  when v_ij . r_ij < 0,
+//                mu_ij = h v_ij . r_ij / (r_ij^2 + eps h^2)                                (4.1)
+//
+// P is the gauge pressure p - p_ambient: a free surface then feels the ambient pressure with
+// no boundary particles, and the pair force stays antisymmetric, so the interior conserves
+// momentum exactly and only the wall changes it.
+#include "physics/host_device.hpp"
+
+namespace bubbly {
+
+struct MonaghanViscosity {
+  double alpha = 1.0;
+  double beta = 2.0;
+  double eps = 0.01;  ///< keeps mu finite when particles meet
+};
+
+/// Pi_ij (m^2/s^2 per kg/m^3, i.e. the same units as P/rho^2); zero for separating pairs.
+BUBBLY_HD inline double monaghan_viscosity(const MonaghanViscosity& av, double v_dot_r, double r2,
+                                           double h, double c_mean, double rho_mean) {
+  if (v_dot_r >= 0.0) return 0.0;
+  const double mu = h * v_dot_r / (r2 + av.eps * h * h);
+  return (-av.alpha * c_mean * mu + av.beta * mu * mu) / rho_mean;
+}
+
+}  // namespace bubbly

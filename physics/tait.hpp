@@ -1,0 +1,70 @@
+#pragma once
+// Tait equation of state for the liquid phase with its own reference state (model.md §2,
+// seed eq. 4):  p = p_ref + B [ (rho_l / rho0)^n - 1 ],  B = rho0 c0^2 / n.
+// The reference state (p_ref, rho0, c0) stays that of the liquid whatever a scene's initial
+// pressure is, so that a layer held at 150 atm is compressed liquid (rho_l1 = 1006.58 kg/m^3).
+#include <cmath>
+
+#include "physics/host_device.hpp"
+
+namespace bubbly {
+
+struct TaitParams {
+  double p_ref = 101325.0;  ///< reference pressure, Pa
+  double rho0 = 1000.0;     ///< liquid density at p_ref, kg/m^3
+  double c0 = 1500.0;       ///< liquid sound speed at p_ref, m/s
+  double n = 7.0;           ///< Tait exponent
+};
+
+/// Derived constants, computed once on the host.
+struct Tait {
+  double p_ref, rho0, c0, n, B;
+  int n_integer;  ///< n when n is a small integer (fast power), else -1
+
+  static Tait from(const TaitParams& q) {
+    const double r = std::round(q.n);
+    const int ni = (r == q.n && r >= 1 && r <= 16) ? static_cast<int>(r) : -1;
+    return {q.p_ref, q.rho0, q.c0, q.n, q.rho0 * q.c0 * q.c0 / q.n, ni};
+  }
+};
+
+/// (rho_l/rho0)^n, using repeated multiplication for integer n: the pressure is evaluated per
+/// particle per stage, and std::pow costs more than the rest of the EOS together.
+BUBBLY_HD inline double tait_ratio_power(const Tait& t, double ratio, int extra = 0) {
+  const int k = t.n_integer - extra;
+  if (t.n_integer > 0 && k >= 0) {
+    double r = 1.0;
+    for (int i = 0; i < k; ++i) r *= ratio;
+    return r;
+  }
+  return std::pow(ratio, t.n - extra);
+}
+
+/// Liquid pressure p(rho_l), Pa.
+BUBBLY_HD inline double tait_pressure(const Tait& t, double rho_l) {
+  return t.p_ref + t.B * (tait_ratio_power(t, rho_l / t.rho0) - 1.0);
+}
+
+/// Liquid sound speed c_l = sqrt(dp/drho_l) = c0 (rho_l/rho0)^((n-1)/2), m/s.
+BUBBLY_HD inline double tait_sound_speed(const Tait& t, double rho_l) {
+  return t.c0 * std::sqrt(tait_ratio_power(t, rho_l / t.rho0, 1));
+}
+
+/// Inverse of tait_pressure: the liquid density at pressure p, kg/m^3.
+BUBBLY_HD inline double tait_density(const Tait& t, double p) {
+  return t.rho0 * std::pow(1.0 + (p - t.p_ref) / t.B, 1.0 / t.n);
+}
+
+/// Specific elastic energy of the liquid relative to a constant outside pressure p_out:
+/// e(rho) = integral of (p(rho') - p_out) / rho'^2 d rho' from rho0 to rho, J/kg (closed form
+/// of the Tait law). With p_out = p_ambient, the sum of m e over particles plus the kinetic
+/// energy is what a layer under ambient pressure conserves, less viscous dissipation.
+BUBBLY_HD inline double tait_specific_energy(const Tait& t, double rho, double p_out) {
+  const double a = t.p_ref - t.B - p_out;  // p = a + p_out + B (rho/rho0)^n
+  auto prim = [&](double r) {
+    return (-a + t.B * tait_ratio_power(t, r / t.rho0) / (t.n - 1.0)) / r;
+  };
+  return prim(rho) - prim(t.rho0);
+}
+
+}  // namespace bubbly
