@@ -1,3 +1,8 @@
-# Integrators generic over any right-hand side; header-only but for the CVODE adapter.
-add_library(bubbly_solvers INTERFACE)
-target_link_libraries(bubbly_solvers INTERFACE bubbly_physics Eigen3::Eigen SUNDIALS::cvode_shared)
+# Integrators generic over any right-hand side (solvers/README.md). Header-only but for the
+# CVODE adapter and the statistics printer.
+add_library(bubbly_solvers STATIC cvode.cpp batch.cpp)
+target_link_libraries(bubbly_solvers
+  PUBLIC bubbly_physics Eigen3::Eigen OpenMP::OpenMP_CXX SUNDIALS::cvode_shared
+         SUNDIALS::nvecserial_shared SUNDIALS::sunlinsoldense_shared
+         SUNDIALS::sunmatrixdense_shared
+  PRIVATE bubbly_warnings)

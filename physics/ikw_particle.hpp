@@ -1,0 +1,187 @@
+#pragma once
+// The IKW bubble equation of one SPH particle with its mixture density rho frozen (model.md §2):
+// during the bubble substep the particle keeps its mass and volume, so the concentration, the
+// liquid density and the liquid pressure are algebraic in R and y = (R, R') is a closed system:
+//     K(R)     = K0 rho / (rho_l1 (1 - K0)) (R / R0)^3     (bubbles carried with the liquid)
+//     rho_l(R) = rho / (1 - K)
+//     p(R)     = tait_pressure(rho_l)                      (seed eq. 4)
+//     R''      = ((p_B - p) / rho_l - (3/2) R'^2) / R      (seed eq. 3)
+// with p_B = p_g + p_v - 2 sigma/R - 4 mu R'/R, p_g = p_g0 (R0/R)^(3 gamma) and the bubbles in
+// equilibrium at t = 0: p_g0 = p_1 + 2 sigma/R0 - p_v. The seed's model is sigma = mu = p_v = 0
+// (the defaults); the extra wall terms are the Rayleigh-Plesset ones (physics/bubble_wall.hpp).
+// A growing bubble compresses the liquid around it (rho fixed), which makes the system ring at
+// omega^2 = omega0^2 + 3 K c_l^2 / R^2, far above the lone bubble's Minnaert frequency.
+#include <cmath>
+
+#include "physics/bubble_wall.hpp"
+#include "physics/host_device.hpp"
+#include "physics/polytropic_gas.hpp"
+#include "physics/tait.hpp"
+
+namespace bubbly {
+
+/// The medium's initial state: the seed scene's defaults (model.md §5).
+struct IkwParams {
+  TaitParams liquid{};     ///< liquid equation of state (water, p_ref = 1 atm)
+  double p1 = 1.519875e7;  ///< initial pressure, Pa (150 atm)
+  double K0 = 1e-4;        ///< initial gas concentration
+  double R0 = 5e-6;        ///< initial bubble radius, m
+  double gamma = 1.4;      ///< gas polytropic exponent
+  BubbleWall wall{};       ///< vapour pressure, surface tension, viscosity: off by default
+};
+
+/// Liquid density at the initial pressure, rho_l1 = tait_density(p1), kg/m^3.
+inline double ikw_initial_liquid_density(const IkwParams& p) {
+  return tait_density(Tait::from(p.liquid), p.p1);
+}
+
+/// Initial mixture density rho_l1 (1 - K0), kg/m^3.
+inline double ikw_initial_density(const IkwParams& p) {
+  return ikw_initial_liquid_density(p) * (1.0 - p.K0);
+}
+
+/// x^n for a small integer n >= 0 by repeated squaring: a shorter dependency chain than n - 1
+/// successive multiplications, which matters because each RHS evaluation waits for it.
+BUBBLY_HD inline double integer_power(double x, int n) {
+  double r = 1.0;
+  while (n > 0) {
+    if (n & 1) r *= x;
+    x *= x;
+    n >>= 1;
+  }
+  return r;
+}
+
+struct IkwParticleSystem {
+  static constexpr int size = 2;  ///< y = (R, R')
+
+  Tait tait;
+  PolytropicGas gas;  ///< p_g0 = p_1 + 2 sigma/R0 - p_v, R0, gamma
+  BubbleWall wall;
+  double rho;     ///< frozen mixture density, kg/m^3
+  double k_coef;  ///< K = k_coef R^3, m^-3
+  // The same laws with their constants folded, for the right-hand side (each of the integrators'
+  // stages waits for the previous one, so it is the latency of rhs() that counts):
+  double inv_rho;       ///< 1 / rho
+  double rho_ratio;     ///< rho / rho0, so that rho_l / rho0 = rho_ratio / (1 - K)
+  double gas_coef;      ///< p_g0 R0^(3 gamma), so that p_g = gas_coef R^(-3 gamma)
+  double gas_exponent;  ///< -3 gamma
+
+  /// The system of a particle of mixture density rho in a medium that started in state p.
+  static IkwParticleSystem make(const IkwParams& p, double rho) {
+    const Tait t = Tait::from(p.liquid);
+    const double rho_l1 = tait_density(t, p.p1);
+    const double p_g0 = equilibrium_gas_pressure(p.wall, p.p1, p.R0);
+    const double k = p.K0 * rho / (rho_l1 * (1.0 - p.K0) * p.R0 * p.R0 * p.R0);
+    return {t,
+            {p_g0, p.R0, p.gamma},
+            p.wall,
+            rho,
+            k,
+            1.0 / rho,
+            rho / t.rho0,
+            p_g0 * std::pow(p.R0, 3.0 * p.gamma),
+            -3.0 * p.gamma};
+  }
+
+  BUBBLY_HD double concentration(double R) const { return k_coef * R * R * R; }
+  BUBBLY_HD double liquid_density(double R) const { return rho / (1.0 - concentration(R)); }
+  BUBBLY_HD double pressure(double R) const { return tait_pressure(tait, liquid_density(R)); }
+  BUBBLY_HD double gas_pressure(double R) const { return polytropic_gas_pressure(gas, R); }
+
+  /// (rho_l/rho0)^n from 1/(1 - K): tait_pressure's power with the folded constants.
+  BUBBLY_HD double tait_power(double inv_one_minus_K, int extra) const {
+    const double ratio = rho_ratio * inv_one_minus_K;
+    return tait.n_integer - extra >= 0 && tait.n_integer > 0
+               ? integer_power(ratio, tait.n_integer - extra)
+               : std::pow(ratio, tait.n - extra);
+  }
+
+  BUBBLY_HD void rhs(double, const double* y, double* f) const {
+    const double R = y[0], Rdot = y[1];
+    const double inv_R = 1.0 / R;
+    const double one_minus_K = 1.0 - k_coef * R * R * R;
+    const double p = tait.p_ref + tait.B * (tait_power(1.0 / one_minus_K, 0) - 1.0);
+    // exp(log) rather than pow: 8% less time per step in bench ode, 1e-15 relative difference.
+    const double p_g = gas_coef * std::exp(gas_exponent * std::log(R));
+    const double p_B = p_g + wall.p_v - (2.0 * wall.sigma + 4.0 * wall.mu * Rdot) * inv_R;
+    f[0] = Rdot;
+    f[1] = ((p_B - p) * one_minus_K * inv_rho - 1.5 * Rdot * Rdot) * inv_R;
+  }
+
+  BUBBLY_HD void jacobian(double, const double* y, double* J) const {
+    const double R = y[0], Rdot = y[1];
+    const double K = concentration(R);
+    const double one_minus_K = 1.0 - K;
+    const double rho_l = rho / one_minus_K;
+    const double p = tait_pressure(tait, rho_l);
+    const double c2 = tait.c0 * tait.c0 * tait_power(1.0 / one_minus_K, 1);  // dp/drho_l
+    const double p_g = polytropic_gas_pressure(gas, R);
+    const double p_B = bubble_wall_pressure(wall, p_g, R, Rdot);
+    const double A_over_rho_l = (p_B - p) / rho_l;
+    const double a = (A_over_rho_l - 1.5 * Rdot * Rdot) / R;
+    // The liquid around a growing bubble is compressed: drho_l/dR = rho_l 3K / (R (1 - K)).
+    const double log_slope = 3.0 * K / (R * one_minus_K);
+    const double dA_dR =
+        bubble_wall_pressure_dR(wall, polytropic_gas_pressure_slope(gas, R, p_g), R, Rdot) -
+        c2 * rho_l * log_slope;
+    J[0] = 0.0;
+    J[1] = 1.0;
+    J[2] = (dA_dR / rho_l - A_over_rho_l * log_slope - a) / R;
+    J[3] = (bubble_wall_pressure_dRdot(wall, R) / rho_l - 3.0 * Rdot) / R;
+  }
+
+  BUBBLY_HD bool admissible(const double* y) const {
+    return y[0] > 0.0 && std::isfinite(y[0]) && std::isfinite(y[1]) && concentration(y[0]) < 1.0;
+  }
+};
+
+namespace detail {
+/// Nodes and weights of m-point Gauss-Legendre on [-1, 1] by Newton's method on P_m.
+inline void gauss_legendre(int m, double* x, double* w) {
+  const double pi = 3.14159265358979323846;
+  for (int i = 0; i < m; ++i) {
+    double z = std::cos(pi * (i + 0.75) / (m + 0.5));
+    double dp = 1.0;
+    for (int it = 0; it < 100; ++it) {
+      double p0 = 1.0, p1 = z;
+      for (int k = 2; k <= m; ++k) {
+        const double pk = ((2.0 * k - 1.0) * z * p1 - (k - 1.0) * p0) / k;
+        p0 = p1;
+        p1 = pk;
+      }
+      dp = m * (z * p1 - p0) / (z * z - 1.0);
+      const double dz = p1 / dp;
+      z -= dz;
+      if (std::fabs(dz) < 1e-16) break;
+    }
+    x[i] = z;
+    w[i] = 2.0 / ((1.0 - z * z) * dp * dp);
+  }
+}
+}  // namespace detail
+
+/// The energy invariant of the inviscid particle system (model.md §2):
+///     E = 1/2 R^3 R'^2 - int_{R0}^{R} r^2 (p_B(r, 0) - p(r)) / rho_l(r) dr,
+/// m^5/s^2. dE/dt = R^2 R' (R R'' + 3/2 R'^2 - (p_B - p)/rho_l) = 0 along solutions when mu = 0
+/// (viscosity only dissipates it). Composite Gauss-Legendre, exact to round-off for the smooth
+/// integrand at radii where the system is admissible. Host only.
+inline double ikw_energy(const IkwParticleSystem& s, const double* y) {
+  constexpr int m = 10, panels = 48;
+  double x[m], w[m];
+  detail::gauss_legendre(m, x, w);
+  const double a = s.gas.R0, b = y[0];
+  const double hp = (b - a) / panels;
+  double integral = 0.0;
+  for (int j = 0; j < panels; ++j) {
+    const double mid = a + (j + 0.5) * hp;
+    for (int i = 0; i < m; ++i) {
+      const double r = mid + 0.5 * hp * x[i];
+      const double p_B = bubble_wall_pressure(s.wall, s.gas_pressure(r), r, 0.0);
+      integral += w[i] * 0.5 * hp * r * r * (p_B - s.pressure(r)) / s.liquid_density(r);
+    }
+  }
+  return 0.5 * b * b * b * y[1] * y[1] - integral;
+}
+
+}  // namespace bubbly
