@@ -69,11 +69,11 @@ Sums ParticleSimulation::sums() const {
   return s;
 }
 
-void ParticleSimulation::run_quiet(long max_steps) {
+void ParticleSimulation::run_quiet(long max_steps, Observer* observer) {
   SchedulerSettings s = scheduler_settings(scene_);
   s.max_steps = max_steps;
   scheduler_ = Scheduler(s, {sph_.get()});
-  scheduler_.run(0.0, nullptr);
+  scheduler_.run(0.0, observer);
 }
 
 RunSummary ParticleSimulation::run(const std::string& out_dir, bool progress) {

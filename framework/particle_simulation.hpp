@@ -17,8 +17,9 @@ class ParticleSimulation final : public Simulation {
   explicit ParticleSimulation(const Scene& scene);
 
   RunSummary run(const std::string& out_dir, bool progress) override;
-  /// Runs to t_end (or `max_steps`) with no output: tests and benchmarks.
-  void run_quiet(long max_steps = -1);
+  /// Runs to t_end (or `max_steps`) writing no files, telling `observer` (if any) what the
+  /// output would be told: tests and benchmarks.
+  void run_quiet(long max_steps = -1, Observer* observer = nullptr);
 
   ParticleStore& store() { return store_; }
   SphOperator& sph() { return *sph_; }

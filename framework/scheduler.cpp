@@ -30,28 +30,33 @@ void Scheduler::run(double t0, Observer* observer) {
   long series_index = 0;
   auto series_time = [&](long k) { return t0 + static_cast<double>(k) * s_.dt_out; };
 
+  // The step sequence must not depend on whether anyone is watching: indices advance and
+  // steps land on output times with or without an observer.
   auto emit = [&]() {
-    if (!observer) return;
     if (s_.dt_out > 0 && t_ >= series_time(series_index)) {
-      observer->series(t_);
+      if (observer) observer->series(t_);
       while (series_time(series_index) <= t_) ++series_index;
     }
     while (next_snapshot < s_.times.size() && s_.times[next_snapshot] <= t_) {
-      observer->snapshot(t_);
+      if (observer) observer->snapshot(t_);
       ++next_snapshot;
     }
-    observer->progress(t_, steps_);
+    if (observer) observer->progress(t_, steps_);
   };
   emit();
 
   while (t_ < s_.t_end && (s_.max_steps < 0 || steps_ < s_.max_steps)) {
     double dt = std::numeric_limits<double>::infinity();
     for (auto* op : ops_) dt = std::min(dt, op->stable_step());
+    // An impulsive start (a pressure jump at t0) is not resolved by the CFL step: start far
+    // below it and let the step grow by a bounded factor, as it also does after any sudden
+    // drop of the stable step.
+    dt = std::min(dt, steps_ == 0 ? s_.first_step_fraction * dt : s_.max_growth * last_dt_);
     // Land exactly on the next output time; split the last two steps evenly rather than
     // leave a sliver.
     double target = s_.t_end;
     if (next_snapshot < s_.times.size()) target = std::min(target, s_.times[next_snapshot]);
-    if (observer && s_.dt_out > 0) target = std::min(target, series_time(series_index));
+    if (s_.dt_out > 0) target = std::min(target, series_time(series_index));
     bool land = false;
     if (t_ + dt >= target - 1e-9 * dt) {
       dt = target - t_;

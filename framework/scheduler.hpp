@@ -15,6 +15,8 @@ struct SchedulerSettings {
   double dt_out = 0.0;        ///< series interval; 0: no series
   std::string splitting = "lie";
   long max_steps = -1;  ///< stop after this many steps (benchmarks); -1: until t_end
+  double first_step_fraction = 1e-3;  ///< first step, as a fraction of the stable one
+  double max_growth = 1.1;            ///< largest ratio of one step to the one before
 };
 
 class Observer {

@@ -259,6 +259,12 @@ class SphHydro final : public SphOperator {
       for (int k = 0; k < D; ++k) x_[k * n_ + i] += half * v_[k * n_ + i];
       if (!summation_) rho_[i] += half * drho_[i];
     }
+    // The viscous force depends on the velocity: evaluated at v_n the kick would be a forward
+    // Euler step and the scheme first order. Evaluate it at the midpoint velocity, predicted
+    // with the previous kick's acceleration (an O(dt^2) error in an O(dt) kick).
+    std::copy(v_, v_ + n_ * D, v0_.begin());
+#pragma omp parallel for num_threads(s_.threads) schedule(static)
+    for (std::size_t j = 0; j < n_ * D; ++j) v_[j] += half * acc_[j];
     cells.build(x_, n_, radius_);
     prepare_momentum(cells);
     sweep<true, false>(cells);
@@ -267,7 +273,7 @@ class SphHydro final : public SphOperator {
     for (std::size_t i = 0; i < n_; ++i)
       for (int k = 0; k < D; ++k) {
         const std::size_t j = k * n_ + i;
-        v_[j] += dt * acc_[j];
+        v_[j] = v0_[j] + dt * acc_[j];
         x_[j] += half * v_[j];
       }
     cells.build(x_, n_, radius_);

@@ -74,8 +74,8 @@ struct WendlandC2 {
     const double s = norm * detail::inverse_h_power<D>(h) / h;
     const double t = 1.0 - 0.5 * q;
     if constexpr (D == 1) {
-      // d/dq [t^3 (1.5 q + 1)] = -1.5 t^2 (1.5 q + 1) + 1.5 t^3 = -3.75 q t^2
-      return -s * 3.75 * q * t * t;
+      // d/dq [t^3 (1.5 q + 1)] = -1.5 t^2 (1.5 q + 1) + 1.5 t^3 = -3 q t^2
+      return -s * 3.0 * q * t * t;
     } else {
       // d/dq [t^4 (2 q + 1)] = -2 t^3 (2 q + 1) + 2 t^4 = -5 q t^3
       return -s * 5.0 * q * t * t * t;

@@ -13,7 +13,7 @@ function(bubbly_add_test name)
   target_link_libraries(${name} PRIVATE Catch2::Catch2 bubbly_physics bubbly_warnings ${ARG_LIBS})
   target_compile_definitions(${name} PRIVATE BUBBLY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              BUBBLY_BINARY_DIR="${PROJECT_BINARY_DIR}")
-  catch_discover_tests(${name} PROPERTIES SKIP_RETURN_CODE 77)
+  catch_discover_tests(${name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
 endfunction()
 
 include(${CMAKE_CURRENT_SOURCE_DIR}/sph.cmake)

@@ -1,0 +1,64 @@
+#pragma once
+// Helpers shared by the tests: scenes from text, the seed layer, a recording observer.
+#include <fmt/format.h>
+
+#include <string>
+#include <vector>
+
+#include "framework/particle_simulation.hpp"
+#include "framework/registry.hpp"
+
+namespace bubbly::test {
+
+inline Scene scene_from(const std::string& text, const std::vector<std::string>& overrides = {}) {
+  const Registry registry = builtin_registry();
+  return Scene::parse(text, "test.toml", overrides, registry.modules());
+}
+
+/// The seed layer without bubbles (model.md §5): 5 cm of water at 150 atm, wall at x = 0,
+/// released to 1 atm at x = 5 cm.
+inline std::string seed_liquid_layer(double spacing, double t_end, const std::string& extra = "") {
+  return fmt::format(R"(
+kind = "sph"
+t_end = {:.17g}
+[sph]
+length = 0.05
+spacing = {:.17g}
+p_initial = 1.519875e7
+p_ambient = 101325.0
+{}
+[eos]
+closure = "tait"
+)",
+                     t_end, spacing, extra);
+}
+
+/// Records the global sums at every series time.
+struct SumsRecorder : Observer {
+  explicit SumsRecorder(const ParticleSimulation& s) : sim(s) {}
+  void series(double t) override {
+    times.push_back(t);
+    rows.push_back(sim.sums());
+  }
+  double value(std::size_t row, const std::string& name) const {
+    for (const auto& [k, v] : rows[row])
+      if (k == name) return v;
+    return 0.0 / 0.0;
+  }
+  const ParticleSimulation& sim;
+  std::vector<double> times;
+  std::vector<Sums> rows;
+};
+
+/// Least-squares slope of log(err) against log(h).
+inline double fitted_order(const std::vector<double>& h, const std::vector<double>& err) {
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  const double n = static_cast<double>(h.size());
+  for (std::size_t i = 0; i < h.size(); ++i) {
+    const double x = std::log(h[i]), y = std::log(err[i]);
+    sx += x, sy += y, sxx += x * x, sxy += x * y;
+  }
+  return (n * sxy - sx * sy) / (n * sxx - sx * sx);
+}
+
+}  // namespace bubbly::test

@@ -1,0 +1,52 @@
+// The Tait law against its closed form and the numbers of model.md §2.
+#include <catch2/catch.hpp>
+#include <cmath>
+
+#include "physics/tait.hpp"
+
+using namespace bubbly;
+
+TEST_CASE("Tait pressure, density and sound speed", "[eos]") {
+  const Tait t = Tait::from(TaitParams{});  // water: p_ref 1 atm, rho0 1000, c0 1500, n 7
+  CHECK(t.B == Approx(1000.0 * 1500.0 * 1500.0 / 7.0));
+  CHECK(tait_pressure(t, 1000.0) == Approx(101325.0));
+  const double p1 = 150 * 101325.0;
+  const double rho1 = tait_density(t, p1);
+  // model.md §2: 1006.58 kg/m^3 and 1529.8 m/s at 150 atm.
+  CHECK(rho1 == Approx(1006.58).margin(0.005));
+  CHECK(tait_sound_speed(t, rho1) == Approx(1529.8).margin(0.05));
+  CHECK(tait_pressure(t, rho1) == Approx(p1).epsilon(1e-13));
+  // Closed form with std::pow, independent of the integer-power path.
+  for (double r : {990.0, 1000.0, 1003.0, 1010.0}) {
+    CHECK(tait_pressure(t, r) == Approx(101325.0 + t.B * (std::pow(r / 1000.0, 7.0) - 1.0)).epsilon(1e-13));
+    const double e = 1e-4;
+    const double dpdr = (tait_pressure(t, r + e) - tait_pressure(t, r - e)) / (2 * e);
+    CHECK(tait_sound_speed(t, r) * tait_sound_speed(t, r) == Approx(dpdr).epsilon(1e-7));
+  }
+}
+
+TEST_CASE("Tait law with a non-integer exponent", "[eos]") {
+  const Tait t = Tait::from(TaitParams{101325.0, 1000.0, 1500.0, 7.15});
+  CHECK(t.n_integer == -1);
+  const double r = 1004.0;
+  CHECK(tait_pressure(t, r) == Approx(101325.0 + t.B * (std::pow(r / 1000.0, 7.15) - 1.0)).epsilon(1e-13));
+  CHECK(tait_sound_speed(t, r) == Approx(1500.0 * std::pow(r / 1000.0, 3.075)).epsilon(1e-13));
+}
+
+TEST_CASE("Tait specific energy is the integral of (p - p_out)/rho^2", "[eos]") {
+  const Tait t = Tait::from(TaitParams{});
+  const double p_out = 101325.0;
+  for (double rho : {995.0, 1000.0, 1006.58}) {
+    // Composite Simpson of (p - p_out)/rho^2 from rho0 to rho.
+    const int n = 2000;
+    const double a = 1000.0, h = (rho - a) / n;
+    double s = 0.0;
+    for (int i = 0; i <= n; ++i) {
+      const double r = a + i * h;
+      const double w = (i == 0 || i == n) ? 1.0 : (i % 2 ? 4.0 : 2.0);
+      s += w * (tait_pressure(t, r) - p_out) / (r * r);
+    }
+    s *= h / 3.0;
+    CHECK(tait_specific_energy(t, rho, p_out) == Approx(s).epsilon(1e-10).margin(1e-12));
+  }
+}
