@@ -70,6 +70,22 @@ class CellList {
     }
   }
 
+  /// Calls fn(j) for every particle in the cells that reach below x0 = bound (a superset of
+  /// the particles with x0 < bound): the particles near a wall, without a pass over all.
+  template <typename Fn>
+  void for_each_below(double bound, Fn&& fn) const {
+    const long reach = std::min(static_cast<long>((bound - origin_[0]) * inv_cell_), dims_[0] - 1);
+    if (reach < 0) return;
+    long outer = 1;
+    for (int k = 1; k < D; ++k) outer *= dims_[k];
+    for (long o = 0; o < outer; ++o) {
+      const long first = o * dims_[0];
+      const long b = start_[static_cast<std::size_t>(first)];
+      const long e = start_[static_cast<std::size_t>(first + reach) + 1];
+      for (long s = b; s < e; ++s) fn(static_cast<std::size_t>(order_[static_cast<std::size_t>(s)]));
+    }
+  }
+
   /// Particle indices sorted by cell: sweeping in this order keeps neighbours in cache.
   const std::vector<long>& order() const { return order_; }
 

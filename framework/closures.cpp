@@ -16,15 +16,28 @@ void TaitClosure::bind(ParticleStore& store) {
   c_ = store.data("c");
 }
 
-void TaitClosure::evaluate(std::size_t n) {
-  const Tait t = tait_;
-  const double* rho = rho_;
-  double* p = p_;
-  double* c = c_;
+namespace {
+
+/// p and c for every particle, with the Tait exponent a compile-time constant when it is a
+/// small integer (the loop then vectorises).
+template <int N>
+void tait_sweep(const Tait& t, const double* rho, double* p, double* c, std::size_t n) {
 #pragma omp simd
   for (std::size_t i = 0; i < n; ++i) {
-    p[i] = tait_pressure(t, rho[i]);
-    c[i] = tait_sound_speed(t, rho[i]);
+    const TaitState s = tait_state_fixed<N>(t, rho[i]);
+    p[i] = s.p;
+    c[i] = s.c;
+  }
+}
+
+}  // namespace
+
+void TaitClosure::evaluate(std::size_t n) {
+  switch (tait_.n_integer) {
+    case 7: tait_sweep<7>(tait_, rho_, p_, c_, n); break;
+    case 6: tait_sweep<6>(tait_, rho_, p_, c_, n); break;
+    case 5: tait_sweep<5>(tait_, rho_, p_, c_, n); break;
+    default: tait_sweep<0>(tait_, rho_, p_, c_, n);
   }
 }
 

@@ -49,6 +49,8 @@ class Operator : public Module {
   virtual double stable_step() const { return std::numeric_limits<double>::infinity(); }
   /// Called after every complete step, whatever the splitting (counters, checks).
   virtual void finish_step(double /*t*/) {}
+  /// Brings derived fields up to date with the state before they are read (output, sums).
+  virtual void synchronise() {}
 };
 
 }  // namespace bubbly

@@ -32,7 +32,13 @@ void Scheduler::run(double t0, Observer* observer) {
 
   // The step sequence must not depend on whether anyone is watching: indices advance and
   // steps land on output times with or without an observer.
+  auto sync = [&]() {
+    for (auto* op : ops_) op->synchronise();
+  };
   auto emit = [&]() {
+    const bool due = (s_.dt_out > 0 && t_ >= series_time(series_index)) ||
+                     (next_snapshot < s_.times.size() && s_.times[next_snapshot] <= t_);
+    if (due && observer) sync();
     if (s_.dt_out > 0 && t_ >= series_time(series_index)) {
       if (observer) observer->series(t_);
       while (series_time(series_index) <= t_) ++series_index;
@@ -71,6 +77,7 @@ void Scheduler::run(double t0, Observer* observer) {
     for (auto* op : ops_) op->finish_step(t_);
     emit();
   }
+  sync();
 }
 
 }  // namespace bubbly

@@ -57,6 +57,8 @@ class SphHydro final : public SphOperator {
     const bool correct = s.kernel_correction == "lattice";
     grad_scale_ = correct ? 1.0 / m1_ : 1.0;
     value_scale_ = correct ? 1.0 / m0_ : 1.0;
+    inv_h_ = 1.0 / h_;
+    grad_const_ = grad_scale_ * Kernel::norm * detail::inverse_h_power<D>(h_) / h_;
     summation_ = s.density == "summation";
     verlet_ = s.time_integrator == "verlet";
     wall_ = s.left_boundary == "wall";
@@ -104,14 +106,24 @@ class SphHydro final : public SphOperator {
       m_[i] = rho1 * volume;
     }
     update_pressure();
+    cmax_ = 0.0;
+    for (std::size_t i = 0; i < n_; ++i) cmax_ = std::max(cmax_, c_[i]);
     impulse_ = 0.0;
     have_rates_ = false;
+    stale_ = false;
   }
 
-  double stable_step() const override {
-    double cmax = 0.0;
-    for (std::size_t i = 0; i < n_; ++i) cmax = std::max(cmax, c_[i]);
-    return s_.cfl * h_ / cmax;
+  /// The CFL bound on the fastest signal speed, taken at the last midpoint state (it moves
+  /// by a fraction of a percent over a step).
+  double stable_step() const override { return s_.cfl * h_ / cmax_; }
+
+  /// The steps leave p (and summation density) at the midpoint state, which is all the
+  /// dynamics needs; bring them to the end state before anyone reads the fields.
+  void synchronise() override {
+    if (!stale_) return;
+    if (summation_) summation_density(rho_);
+    update_pressure();
+    stale_ = false;
   }
 
   void advance(double /*t*/, double dt) override {
@@ -122,6 +134,8 @@ class SphHydro final : public SphOperator {
   }
 
   void finish_step(double t) override {
+    stale_ = true;
+    if (!invalid_) return;  // the corrector loops flag a bad state; find out who and what
     for (std::size_t i = 0; i < n_; ++i) {
       if (!(rho_[i] > 0.0) || !std::isfinite(rho_[i]))
         throw RunFailure({static_cast<long>(i), t, "rho", fmt::format("density {}", rho_[i])});
@@ -193,14 +207,23 @@ class SphHydro final : public SphOperator {
     std::copy(rho_, rho_ + n_, rho0_.begin());
   }
 
-  /// Pressure and density at the current positions, for a momentum sweep.
+  /// Pressure and density at the current positions, for a momentum sweep; the fastest
+  /// signal speed on the way.
   void prepare_momentum(const CellList<D>& cells) {
     if (summation_) summation_into(cells, rho_);
     update_pressure();
     const double pa = s_.p_ambient;
-#pragma omp parallel for num_threads(s_.threads) schedule(static)
-    for (std::size_t i = 0; i < n_; ++i) pr2_[i] = (p_[i] - pa) / (rho_[i] * rho_[i]);
+    double cmax = 0.0;
+#pragma omp parallel for num_threads(s_.threads) schedule(static) reduction(max : cmax)
+    for (std::size_t i = 0; i < n_; ++i) {
+      pr2_[i] = (p_[i] - pa) / (rho_[i] * rho_[i]);
+      cmax = std::max(cmax, c_[i]);
+    }
+    cmax_ = cmax;
   }
+
+  /// Every particle's new state is checked on the way (a NaN anywhere ends the run).
+  static bool admissible(double rho, double v) { return rho > 0.0 && std::isfinite(rho) && std::isfinite(v); }
 
   // Predictor-corrector (midpoint) with one neighbour sweep per step: the midpoint state is
   // predicted with the rates of the previous midpoint, the step is taken with the rates there.
@@ -227,7 +250,8 @@ class SphHydro final : public SphOperator {
     prepare_momentum(cells);
     sweep<true, true>(cells);
     impulse_ += dt * wall_force_;
-#pragma omp parallel for num_threads(s_.threads) schedule(static)
+    bool invalid = false;
+#pragma omp parallel for num_threads(s_.threads) schedule(static) reduction(|| : invalid)
     for (std::size_t i = 0; i < n_; ++i) {
       for (int k = 0; k < D; ++k) {
         const std::size_t j = k * n_ + i;
@@ -235,12 +259,9 @@ class SphHydro final : public SphOperator {
         x_[j] = x0_[j] + half * (v0_[j] + v_[j]);
       }
       if (!summation_) rho_[i] = rho0_[i] + dt * drho_[i];
+      invalid = invalid || !admissible(rho_[i], v_[i]);
     }
-    if (summation_) {
-      cells.build(x_, n_, radius_);
-      summation_into(cells, rho_);
-    }
-    update_pressure();
+    invalid_ = invalid;
   }
 
   // Velocity-Verlet in drift-kick-drift form, with the density drifted like a position: a
@@ -276,39 +297,54 @@ class SphHydro final : public SphOperator {
         v_[j] = v0_[j] + dt * acc_[j];
         x_[j] += half * v_[j];
       }
-    cells.build(x_, n_, radius_);
-    if (summation_) {
-      summation_into(cells, rho_);
-    } else {
+    bool invalid = false;
+    if (!summation_) {
+      cells.build(x_, n_, radius_);
       sweep<false, true>(cells);
-#pragma omp parallel for num_threads(s_.threads) schedule(static)
-      for (std::size_t i = 0; i < n_; ++i) rho_[i] += half * drho_[i];
+#pragma omp parallel for num_threads(s_.threads) schedule(static) reduction(|| : invalid)
+      for (std::size_t i = 0; i < n_; ++i) {
+        rho_[i] += half * drho_[i];
+        invalid = invalid || !admissible(rho_[i], v_[i]);
+      }
+    } else {
+      for (std::size_t i = 0; i < n_; ++i) invalid = invalid || !admissible(rho_[i], v_[i]);
     }
-    update_pressure();
+    invalid_ = invalid;
   }
 
   // --- neighbour sweeps --------------------------------------------------------------------
-  /// A neighbour j (fluid particle or mirror image) as particle i sees it.
-  struct Partner {
-    double x[D], v[D];
-    double m, rho, pr2, c;
+  /// Adds the pair (i, j) to particle i's rates. `dx` = x_i - x_j.
+  /// What a pair needs of particle i, read once per particle rather than once per pair.
+  struct Self {
+    double rho, pr2, c;
   };
 
-  /// Adds the pair (i, j) to particle i's rates. `dx` = x_i - x_j.
   template <bool Momentum, bool Continuity>
-  inline void interact(std::size_t i, const double* dx, const double* dv, double r2, double mj,
+  inline void interact(const Self& si, const double* dx, const double* dv, double r2, double mj,
                        double rhoj, double pr2j, double cj, double* a, double& drho) const {
-    const double r = std::sqrt(r2);
-    // grad_i W_ij = F dx, with the lattice correction folded in.
-    const double f = grad_scale_ * Kernel::derivative(r, h_) / r;
-    double v_dot_r = 0.0;
-    for (int k = 0; k < D; ++k) v_dot_r += dv[k] * dx[k];
-    if constexpr (Continuity) drho += mj * f * v_dot_r;
+    // grad_i W_ij, with the kernel's normalisation and the lattice correction folded into one
+    // constant. In 1D it needs neither the square root nor a division: dx/r is a sign.
+    double grad[D];
+    if constexpr (D == 1) {
+      const double r = std::abs(dx[0]);
+      grad[0] = grad_const_ * Kernel::shape_derivative(r * inv_h_) * std::copysign(1.0, dx[0]);
+    } else {
+      const double r = std::sqrt(r2);
+      const double f = grad_const_ * Kernel::shape_derivative(r * inv_h_) / r;
+      for (int k = 0; k < D; ++k) grad[k] = f * dx[k];
+    }
+    if constexpr (Continuity) {
+      double v_dot_grad = 0.0;
+      for (int k = 0; k < D; ++k) v_dot_grad += dv[k] * grad[k];
+      drho += mj * v_dot_grad;
+    }
     if constexpr (Momentum) {
-      const double visc = monaghan_viscosity(av_, v_dot_r, r2, h_, 0.5 * (c_[i] + cj),
-                                             0.5 * (rho_[i] + rhoj));
-      const double s = -mj * (pr2_[i] + pr2j + visc) * f;
-      for (int k = 0; k < D; ++k) a[k] += s * dx[k];
+      double v_dot_r = 0.0;
+      for (int k = 0; k < D; ++k) v_dot_r += dv[k] * dx[k];
+      const double visc =
+          monaghan_viscosity(av_, v_dot_r, r2, h_, 0.5 * (si.c + cj), si.rho + rhoj);
+      const double s = -mj * (si.pr2 + pr2j + visc);
+      for (int k = 0; k < D; ++k) a[k] += s * grad[k];
     }
   }
 
@@ -316,43 +352,51 @@ class SphHydro final : public SphOperator {
   void sweep(const CellList<D>& cells) {
     const double r2max = radius_ * radius_;
     const std::size_t n = n_;
+    const double* __restrict x = x_;
+    const double* __restrict v = v_;
+    const double* __restrict m = m_;
+    const double* __restrict rho = rho_;
+    const double* __restrict pr2 = pr2_.data();
+    const double* __restrict c = c_;
+    double* __restrict acc = acc_.data();
+    double* __restrict drho_out = drho_.data();
 #pragma omp parallel for num_threads(s_.threads) schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       double a[D] = {};
       double drho = 0.0;
       double xi[D], vi[D];
-      for (int k = 0; k < D; ++k) xi[k] = x_[k * n + i], vi[k] = v_[k * n + i];
-      cells.for_each_candidate(x_, i, [&](std::size_t j) {
+      for (int k = 0; k < D; ++k) xi[k] = x[k * n + i], vi[k] = v[k * n + i];
+      const Self si{rho[i], pr2[i], c[i]};
+      cells.for_each_candidate(x, i, [&](std::size_t j) {
         double dx[D], r2 = 0.0;
         for (int k = 0; k < D; ++k) {
-          dx[k] = xi[k] - x_[k * n + j];
+          dx[k] = xi[k] - x[k * n + j];
           r2 += dx[k] * dx[k];
         }
         if (r2 >= r2max || j == i) return;
         double dv[D];
-        for (int k = 0; k < D; ++k) dv[k] = vi[k] - v_[k * n + j];
-        interact<Momentum, Continuity>(i, dx, dv, r2, m_[j], rho_[j], pr2_[j], c_[j], a, drho);
+        for (int k = 0; k < D; ++k) dv[k] = vi[k] - v[k * n + j];
+        interact<Momentum, Continuity>(si, dx, dv, r2, m[j], rho[j], pr2[j], c[j], a, drho);
       });
       if constexpr (Momentum)
-        for (int k = 0; k < D; ++k) acc_[k * n + i] = a[k];
-      if constexpr (Continuity) drho_[i] = drho;
+        for (int k = 0; k < D; ++k) acc[k * n + i] = a[k];
+      if constexpr (Continuity) drho_out[i] = drho;
     }
-    if (wall_) wall_sweep<Momentum, Continuity>();
+    if (wall_) wall_sweep<Momentum, Continuity>(cells);
   }
 
   /// Mirror particles: the image of every particle within the support of the wall x0 = 0,
   /// with the normal velocity reversed. Their pull on the layer is the wall's force.
   template <bool Momentum, bool Continuity>
-  void wall_sweep() {
+  void wall_sweep(const CellList<D>& cells) {
     const std::size_t n = n_;
-    near_.clear();
-    for (std::size_t i = 0; i < n; ++i)
-      if (x_[i] < radius_) near_.push_back(i);
+    find_near_wall(cells, near_);
     const double r2max = radius_ * radius_;
     double force = 0.0;
     for (std::size_t i : near_) {
       double a[D] = {};
       double drho = 0.0;
+      const Self si{rho_[i], pr2_[i], c_[i]};
       for (std::size_t j : near_) {
         double dx[D], dv[D], r2 = 0.0;
         for (int k = 0; k < D; ++k) {
@@ -363,7 +407,7 @@ class SphHydro final : public SphOperator {
           r2 += dx[k] * dx[k];
         }
         if (r2 >= r2max) continue;
-        interact<Momentum, Continuity>(i, dx, dv, r2, m_[j], rho_[j], pr2_[j], c_[j], a, drho);
+        interact<Momentum, Continuity>(si, dx, dv, r2, m_[j], rho_[j], pr2_[j], c_[j], a, drho);
       }
       if constexpr (Momentum) {
         for (int k = 0; k < D; ++k) acc_[k * n + i] += a[k];
@@ -374,14 +418,20 @@ class SphHydro final : public SphOperator {
     if constexpr (Momentum) wall_force_ = force;
   }
 
+  /// The particles within the kernel's reach of the wall: those with mirror images.
+  void find_near_wall(const CellList<D>& cells, std::vector<std::size_t>& near) const {
+    near.clear();
+    cells.for_each_below(radius_, [&](std::size_t j) {
+      if (x_[j] < radius_) near.push_back(j);
+    });
+  }
+
   void summation_into(const CellList<D>& cells, double* out) const {
     const double r2max = radius_ * radius_;
     const std::size_t n = n_;
     std::vector<double> result(n);
     std::vector<std::size_t> near;
-    if (wall_)
-      for (std::size_t i = 0; i < n; ++i)
-        if (x_[i] < radius_) near.push_back(i);
+    if (wall_) find_near_wall(cells, near);
 #pragma omp parallel for num_threads(s_.threads) schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       double sum = 0.0;
@@ -412,8 +462,10 @@ class SphHydro final : public SphOperator {
   double h_, radius_;
   std::size_t n_ = 0;
   MonaghanViscosity av_;
-  double m1_ = 1.0, m0_ = 1.0, grad_scale_ = 1.0, value_scale_ = 1.0;
+  double m1_ = 1.0, m0_ = 1.0, grad_scale_ = 1.0, value_scale_ = 1.0, inv_h_ = 1.0, grad_const_ = 1.0;
   bool summation_ = false, verlet_ = false, wall_ = true, have_rates_ = false;
+  bool stale_ = false, invalid_ = false;
+  double cmax_ = 0.0;
   double impulse_ = 0.0, wall_force_ = 0.0;
   double *x_ = nullptr, *v_ = nullptr, *m_ = nullptr, *rho_ = nullptr, *p_ = nullptr,
          *c_ = nullptr;

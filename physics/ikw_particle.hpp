@@ -40,17 +40,7 @@ inline double ikw_initial_density(const IkwParams& p) {
   return ikw_initial_liquid_density(p) * (1.0 - p.K0);
 }
 
-/// x^n for a small integer n >= 0 by repeated squaring: a shorter dependency chain than n - 1
-/// successive multiplications, which matters because each RHS evaluation waits for it.
-BUBBLY_HD inline double integer_power(double x, int n) {
-  double r = 1.0;
-  while (n > 0) {
-    if (n & 1) r *= x;
-    x *= x;
-    n >>= 1;
-  }
-  return r;
-}
+// integer_power() comes from physics/tait.hpp.
 
 struct IkwParticleSystem {
   static constexpr int size = 2;  ///< y = (R, R')

@@ -25,28 +25,31 @@ struct CubicSpline {
   static constexpr double support = 2.0;  // in units of h
   static constexpr double norm = D == 1 ? 2.0 / 3.0 : D == 2 ? 10.0 / (7.0 * detail::pi) : 1.0 / detail::pi;
 
-  /// W(r, h).
-  BUBBLY_HD static double value(double r, double h) {
-    const double q = r / h;
-    const double s = norm * detail::inverse_h_power<D>(h);
-    if (q < 1.0) return s * (1.0 - 1.5 * q * q + 0.75 * q * q * q);
+  /// The dimensionless shape psi(q), W = norm / h^D psi(r/h).
+  BUBBLY_HD static double shape(double q) {
+    if (q < 1.0) return 1.0 - 1.5 * q * q + 0.75 * q * q * q;
     if (q < 2.0) {
       const double t = 2.0 - q;
-      return s * 0.25 * t * t * t;
+      return 0.25 * t * t * t;
     }
     return 0.0;
   }
-
-  /// dW/dr (r, h): the radial derivative, <= 0.
-  BUBBLY_HD static double derivative(double r, double h) {
-    const double q = r / h;
-    const double s = norm * detail::inverse_h_power<D>(h) / h;
-    if (q < 1.0) return s * (-3.0 * q + 2.25 * q * q);
+  /// d psi / dq, <= 0.
+  BUBBLY_HD static double shape_derivative(double q) {
+    if (q < 1.0) return -3.0 * q + 2.25 * q * q;
     if (q < 2.0) {
       const double t = 2.0 - q;
-      return -s * 0.75 * t * t;
+      return -0.75 * t * t;
     }
     return 0.0;
+  }
+  /// W(r, h).
+  BUBBLY_HD static double value(double r, double h) {
+    return norm * detail::inverse_h_power<D>(h) * shape(r / h);
+  }
+  /// dW/dr (r, h): the radial derivative, <= 0.
+  BUBBLY_HD static double derivative(double r, double h) {
+    return norm * detail::inverse_h_power<D>(h) / h * shape_derivative(r / h);
   }
 };
 
@@ -56,30 +59,31 @@ struct WendlandC2 {
   static constexpr double norm =
       D == 1 ? 5.0 / 8.0 : D == 2 ? 7.0 / (4.0 * detail::pi) : 21.0 / (16.0 * detail::pi);
 
-  BUBBLY_HD static double value(double r, double h) {
-    const double q = r / h;
+  BUBBLY_HD static double shape(double q) {
     if (q >= 2.0) return 0.0;
-    const double s = norm * detail::inverse_h_power<D>(h);
     const double t = 1.0 - 0.5 * q;
     if constexpr (D == 1) {
-      return s * t * t * t * (1.5 * q + 1.0);
+      return t * t * t * (1.5 * q + 1.0);
     } else {
-      return s * t * t * t * t * (2.0 * q + 1.0);
+      return t * t * t * t * (2.0 * q + 1.0);
     }
   }
-
-  BUBBLY_HD static double derivative(double r, double h) {
-    const double q = r / h;
+  BUBBLY_HD static double shape_derivative(double q) {
     if (q >= 2.0) return 0.0;
-    const double s = norm * detail::inverse_h_power<D>(h) / h;
     const double t = 1.0 - 0.5 * q;
     if constexpr (D == 1) {
       // d/dq [t^3 (1.5 q + 1)] = -1.5 t^2 (1.5 q + 1) + 1.5 t^3 = -3 q t^2
-      return -s * 3.0 * q * t * t;
+      return -3.0 * q * t * t;
     } else {
       // d/dq [t^4 (2 q + 1)] = -2 t^3 (2 q + 1) + 2 t^4 = -5 q t^3
-      return -s * 5.0 * q * t * t * t;
+      return -5.0 * q * t * t * t;
     }
+  }
+  BUBBLY_HD static double value(double r, double h) {
+    return norm * detail::inverse_h_power<D>(h) * shape(r / h);
+  }
+  BUBBLY_HD static double derivative(double r, double h) {
+    return norm * detail::inverse_h_power<D>(h) / h * shape_derivative(r / h);
   }
 };
 

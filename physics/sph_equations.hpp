@@ -20,11 +20,15 @@ struct MonaghanViscosity {
 };
 
 /// Pi_ij (m^2/s^2 per kg/m^3, i.e. the same units as P/rho^2); zero for separating pairs.
+/// rho_sum = rho_i + rho_j, c_mean = (c_i + c_j)/2. One division instead of two: this is on
+/// the hot path of every approaching pair.
 BUBBLY_HD inline double monaghan_viscosity(const MonaghanViscosity& av, double v_dot_r, double r2,
-                                           double h, double c_mean, double rho_mean) {
+                                           double h, double c_mean, double rho_sum) {
   if (v_dot_r >= 0.0) return 0.0;
-  const double mu = h * v_dot_r / (r2 + av.eps * h * h);
-  return (-av.alpha * c_mean * mu + av.beta * mu * mu) / rho_mean;
+  const double denom = r2 + av.eps * h * h;
+  const double inv = 1.0 / (denom * rho_sum);  // 1/denom = rho_sum inv, 1/rho_sum = denom inv
+  const double mu = h * v_dot_r * rho_sum * inv;
+  return 2.0 * mu * (av.beta * mu - av.alpha * c_mean) * denom * inv;
 }
 
 }  // namespace bubbly

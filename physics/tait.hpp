@@ -28,15 +28,21 @@ struct Tait {
   }
 };
 
-/// (rho_l/rho0)^n, using repeated multiplication for integer n: the pressure is evaluated per
-/// particle per stage, and std::pow costs more than the rest of the EOS together.
-BUBBLY_HD inline double tait_ratio_power(const Tait& t, double ratio, int extra = 0) {
-  const int k = t.n_integer - extra;
-  if (t.n_integer > 0 && k >= 0) {
-    double r = 1.0;
-    for (int i = 0; i < k; ++i) r *= ratio;
-    return r;
+/// ratio^k for a small non-negative integer k, by repeated squaring.
+BUBBLY_HD inline double integer_power(double ratio, int k) {
+  double r = 1.0;
+  while (k > 0) {
+    if (k & 1) r *= ratio;
+    ratio *= ratio;
+    k >>= 1;
   }
+  return r;
+}
+
+/// (rho_l/rho0)^(n - extra). The pressure is evaluated per particle per stage, and std::pow
+/// costs more than the rest of the equation of state together: integer n takes squarings.
+BUBBLY_HD inline double tait_ratio_power(const Tait& t, double ratio, int extra = 0) {
+  if (t.n_integer > extra) return integer_power(ratio, t.n_integer - extra);
   return std::pow(ratio, t.n - extra);
 }
 
@@ -48,6 +54,30 @@ BUBBLY_HD inline double tait_pressure(const Tait& t, double rho_l) {
 /// Liquid sound speed c_l = sqrt(dp/drho_l) = c0 (rho_l/rho0)^((n-1)/2), m/s.
 BUBBLY_HD inline double tait_sound_speed(const Tait& t, double rho_l) {
   return t.c0 * std::sqrt(tait_ratio_power(t, rho_l / t.rho0, 1));
+}
+
+/// Pressure and sound speed together, sharing the one power: p = p_ref + B (r^n - 1),
+/// c = c0 sqrt(r^(n-1)), r = rho_l/rho0.
+struct TaitState {
+  double p, c;
+};
+
+/// The same with the exponent a compile-time integer N (N > 0): loops over particles then
+/// vectorise. N = 0 takes t.n at run time.
+template <int N>
+BUBBLY_HD inline TaitState tait_state_fixed(const Tait& t, double rho_l) {
+  const double ratio = rho_l / t.rho0;
+  double r_n1 = 1.0;
+  if constexpr (N > 0) {
+    for (int k = 0; k < N - 1; ++k) r_n1 *= ratio;
+  } else {
+    r_n1 = tait_ratio_power(t, ratio, 1);
+  }
+  return {t.p_ref + t.B * (r_n1 * ratio - 1.0), t.c0 * std::sqrt(r_n1)};
+}
+
+BUBBLY_HD inline TaitState tait_state(const Tait& t, double rho_l) {
+  return tait_state_fixed<0>(t, rho_l);
 }
 
 /// Inverse of tait_pressure: the liquid density at pressure p, kg/m^3.
