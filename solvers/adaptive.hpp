@@ -39,7 +39,7 @@ BUBBLY_HD Outcome adaptive_integrate(Stepper& stepper, const S& sys, double t0, 
   double ynew[N];
   for (;;) {
     if (attempts >= ctl.max_steps) return {Status::too_many_steps, t};
-    if (!(h >= min_step(ctl, t))) return {reason, t};
+    if (!(h >= min_step(ctl, t, t1))) return {reason, t};
     // Stretching by up to 1% avoids a sliver of a last step (Hairer's DOPRI5 does the same).
     const bool last = t + 1.01 * h >= t1;
     const double hs = last ? t1 - t : h;

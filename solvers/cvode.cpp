@@ -129,8 +129,9 @@ Outcome CvodeCore::integrate(const CvodeCallbacks& cb, double t0, double t1, dou
   CVodeSetStopTime(im.mem, t1);
   // The same floor as the other integrators (detail::min_step): without it CVODE creeps
   // towards a singularity with ever smaller steps until it runs out of steps.
-  CVodeSetMinStep(im.mem, detail::max(im.h_min, 16.0 * detail::epsilon *
-                                                    detail::max(std::fabs(t0), std::fabs(t1))));
+  StepControl floor;
+  floor.h_min = im.h_min;
+  CVodeSetMinStep(im.mem, detail::min_step(floor, t0, t1));
 
   sunrealtype t_reached = t0;
   const int flag = CVode(im.mem, t1, im.y, &t_reached, CV_NORMAL);

@@ -153,10 +153,11 @@ BUBBLY_HD void time_derivative(const S& s, double t, const double* y, double* ft
   }
 }
 
-/// The smallest step allowed at time t: the user's h_min, or where t + h no longer differs
-/// from t by more than a few units of round-off.
-BUBBLY_HD inline double min_step(const StepControl& c, double t) {
-  return max(c.h_min, 16.0 * epsilon * std::fabs(t));
+/// The smallest step allowed on [t0, t1] at time t: the user's h_min, or where steps no longer
+/// change t by more than a few units of round-off (16 eps max(|t|, |t1|), never zero).
+BUBBLY_HD inline double min_step(const StepControl& c, double t, double t1) {
+  const double a = std::fabs(t) > std::fabs(t1) ? std::fabs(t) : std::fabs(t1);
+  return max(max(c.h_min, 16.0 * epsilon * a), 1e-300);
 }
 
 /// Starting step (Hairer, Norsett & Wanner, Solving ODEs I, II.4, "Starting step size"; their
