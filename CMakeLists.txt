@@ -57,6 +57,7 @@ if(BUBBLY_ENABLE_CUDA)
   endif()
   add_subdirectory(gpu)
 endif()
+add_subdirectory(bench)
 add_subdirectory(app)
 
 if(BUBBLY_BUILD_TESTS)

@@ -54,7 +54,8 @@ void liquid_step(benchmark::State& state) {
 
 }  // namespace
 
-int run_bench(const std::string& suite, std::vector<std::string> passthrough, const Log& log) {
+int run_bench(const std::string& suite, std::vector<std::string> passthrough,
+              [[maybe_unused]] const Log& log) {
   if (suite == "sph") {
     for (long n : {1000L, 10000L, 100000L, 1000000L})
       for (long t : {1L, 2L})

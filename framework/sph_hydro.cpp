@@ -201,12 +201,6 @@ class SphHydro final : public SphOperator {
   // --- state -------------------------------------------------------------------------------
   void update_pressure() { closure_.evaluate(n_); }
 
-  void save_state() {
-    std::copy(x_, x_ + n_ * D, x0_.begin());
-    std::copy(v_, v_ + n_ * D, v0_.begin());
-    std::copy(rho_, rho_ + n_, rho0_.begin());
-  }
-
   /// Pressure and density at the current positions, for a momentum sweep; the fastest
   /// signal speed on the way.
   void prepare_momentum(const CellList<D>& cells) {
@@ -228,23 +222,25 @@ class SphHydro final : public SphOperator {
   // Predictor-corrector (midpoint) with one neighbour sweep per step: the midpoint state is
   // predicted with the rates of the previous midpoint, the step is taken with the rates there.
   void step_predictor_corrector(double dt) {
-    CellList<D> cells;
+    CellList<D>& cells = cells_;
     if (!have_rates_) {
       cells.build(x_, n_, radius_);
       prepare_momentum(cells);
       sweep<true, true>(cells);
       have_rates_ = true;
     }
-    save_state();
     const double half = 0.5 * dt;
 #pragma omp parallel for num_threads(s_.threads) schedule(static)
     for (std::size_t i = 0; i < n_; ++i) {
       for (int k = 0; k < D; ++k) {
         const std::size_t j = k * n_ + i;
-        x_[j] = x0_[j] + half * v0_[j];
-        v_[j] = v0_[j] + half * acc_[j];
+        x0_[j] = x_[j];
+        v0_[j] = v_[j];
+        x_[j] += half * v_[j];
+        v_[j] += half * acc_[j];
       }
-      if (!summation_) rho_[i] = rho0_[i] + half * drho_[i];
+      rho0_[i] = rho_[i];
+      if (!summation_) rho_[i] += half * drho_[i];
     }
     cells.build(x_, n_, radius_);
     prepare_momentum(cells);
@@ -268,7 +264,7 @@ class SphHydro final : public SphOperator {
   // symplectic scheme for the acoustic part (rho and v are conjugate there), at the price of
   // two neighbour sweeps per step (continuity at the ends, momentum at the midpoint).
   void step_verlet(double dt) {
-    CellList<D> cells;
+    CellList<D>& cells = cells_;
     const double half = 0.5 * dt;
     if (!have_rates_ && !summation_) {
       cells.build(x_, n_, radius_);
@@ -471,6 +467,7 @@ class SphHydro final : public SphOperator {
          *c_ = nullptr;
   std::vector<double> acc_, drho_, pr2_, x0_, v0_, rho0_;
   std::vector<std::size_t> near_;
+  CellList<D> cells_;  ///< rebuilt every sweep, its storage kept
 };
 
 }  // namespace
