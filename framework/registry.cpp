@@ -31,7 +31,7 @@ ModuleKeys run_keys() {
 
 ModuleKeys sph_keys() {
   ModuleKeys m{"sph", "SPH hydrodynamics of a layer: wall at x = 0, free boundary at x = length.",
-               {{"", "kind", {"sph"}}}, {}};
+               {{{"", "kind", {"sph"}}}}, {}};
   auto& k = m.keys;
   const std::string t = "sph";
   k.push_back(KeySpec::integer(t, "dimension", "space dimension").at_least(1).at_most(3).fallback(1L));
@@ -82,7 +82,7 @@ ModuleKeys sph_keys() {
 
 ModuleKeys eos_keys() {
   ModuleKeys m{"eos", "Liquid equation of state (Tait, own reference state) and the closure.",
-               {{"", "kind", {"sph"}}}, {}};
+               {{{"", "kind", {"sph"}}}}, {}};
   auto& k = m.keys;
   k.push_back(KeySpec::string("eos", "closure", {"tait", "cutoff"},
                               "tait: single-phase Tait, tension allowed; cutoff: p = p_void "
@@ -97,7 +97,7 @@ ModuleKeys eos_keys() {
 
 ModuleKeys cutoff_keys() {
   ModuleKeys m{"eos.cutoff", "Pressure where the liquid would be in tension.",
-               {{"", "kind", {"sph"}}, {"eos", "closure", {"cutoff"}}}, {}};
+               {{{"", "kind", {"sph"}}, {"eos", "closure", {"cutoff"}}}}, {}};
   m.keys.push_back(KeySpec::real("eos", "p_void", "Pa", "pressure where rho < rho0 (absolute)")
                        .at_least(0)
                        .fallback(0.0));
@@ -131,15 +131,8 @@ std::string Registry::keys_markdown() const {
       "file is stale. A key is accepted only when the module that declares it is active in the "
       "scene. Keys of the top level are written before any `[table]`.\n";
   for (const auto& m : modules_) {
-    std::string when;
-    for (const auto& w : m.when) {
-      std::string vals;
-      for (const auto& v : w.values) vals += (vals.empty() ? "" : " or ") + fmt::format("`\"{}\"`", v);
-      when += (when.empty() ? "" : " and ") +
-              fmt::format("`{}` = {}", w.table.empty() ? w.key : w.table + "." + w.key, vals);
-    }
     s += fmt::format("\n## {}\n\n{}\nActive: {}.\n\n", m.module, m.summary,
-                     when.empty() ? "always" : when);
+                     describe_when(m, true));
     s += "| key | type | unit | default | allowed | meaning |\n";
     s += "| --- | --- | --- | --- | --- | --- |\n";
     for (const auto& k : m.keys)

@@ -54,17 +54,6 @@ const KeySpec* find_spec(const std::vector<const ModuleKeys*>& mods, const std::
   return nullptr;
 }
 
-std::string describe_when(const ModuleKeys& m) {
-  std::string s;
-  for (const auto& w : m.when) {
-    std::string vals;
-    for (const auto& v : w.values) vals += (vals.empty() ? "" : " or ") + fmt::format("\"{}\"", v);
-    s += (s.empty() ? "" : " and ") +
-         fmt::format("{} = {}", w.table.empty() ? w.key : w.table + "." + w.key, vals);
-  }
-  return s.empty() ? "always" : s;
-}
-
 /// The value a selector key has in this file, or its declared default.
 std::string selector_value(const toml::table& t, const std::vector<ModuleKeys>& all,
                            const Selector& s) {
@@ -208,10 +197,14 @@ Scene Scene::parse(const std::string& text, const std::string& file,
     changed = false;
     for (const auto& m : modules) {
       if (std::find(active.begin(), active.end(), &m) != active.end()) continue;
-      bool on = std::all_of(m.when.begin(), m.when.end(), [&](const Selector& sel) {
+      auto holds = [&](const Selector& sel) {
         const std::string v = selector_value(s.table_, modules, sel);
         return std::find(sel.values.begin(), sel.values.end(), v) != sel.values.end();
-      });
+      };
+      const bool on = m.when.empty() ||
+                      std::any_of(m.when.begin(), m.when.end(), [&](const Condition& c) {
+                        return std::all_of(c.begin(), c.end(), holds);
+                      });
       if (on) {
         active.push_back(&m);
         changed = true;
@@ -284,6 +277,23 @@ Scene Scene::parse(const std::string& text, const std::string& file,
     }
   }
   return s;
+}
+
+std::string describe_when(const ModuleKeys& m, bool markdown) {
+  const char* q = markdown ? "`" : "";
+  std::string s;
+  for (const auto& condition : m.when) {
+    std::string all;
+    for (const auto& w : condition) {
+      std::string vals;
+      for (const auto& v : w.values)
+        vals += (vals.empty() ? "" : " or ") + fmt::format("{}\"{}\"{}", q, v, q);
+      all += (all.empty() ? "" : " and ") +
+             fmt::format("{}{}{} = {}", q, w.table.empty() ? w.key : w.table + "." + w.key, q, vals);
+    }
+    s += (s.empty() ? "" : "; or ") + all;
+  }
+  return s.empty() ? "always" : s;
 }
 
 bool Scene::is_active(const std::string& module) const {

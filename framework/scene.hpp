@@ -11,20 +11,25 @@
 
 namespace bubbly {
 
-/// A module is active when every selector holds: the key `table.key` (its value in the file,
-/// or its declared default) is one of `values`.
+/// A selector holds when the key `table.key` (its value in the file, or its declared
+/// default) is one of `values`.
 struct Selector {
   std::string table, key;
   std::vector<std::string> values;
 };
+/// A condition holds when all its selectors do.
+using Condition = std::vector<Selector>;
 
 /// What one module contributes to the scene language: its keys, and when it is active.
 struct ModuleKeys {
   std::string module;   ///< e.g. "sph", "closure.cutoff"
   std::string summary;  ///< one line for docs/scene-keys.md
-  std::vector<Selector> when;
+  std::vector<Condition> when;  ///< active when any condition holds; empty: always
   std::vector<KeySpec> keys;
 };
+
+/// "kind = "sph" and eos.closure = "cutoff"", "always" (Markdown code spans if asked).
+std::string describe_when(const ModuleKeys& m, bool markdown = false);
 
 class Scene {
  public:
