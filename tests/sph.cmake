@@ -1,6 +1,6 @@
 # Tests of the framework core and the liquid SPH (issue: framework core and 1D SPH liquid).
 bubbly_add_test(test_kernels SOURCES test_kernels.cpp LIBS bubbly_framework)
-bubbly_add_test(test_tait SOURCES test_tait.cpp)
+bubbly_add_test(test_tait SOURCES test_tait.cpp LIBS bubbly_framework)
 bubbly_add_test(test_release SOURCES test_release.cpp LIBS bubbly_framework)
 bubbly_add_test(test_conservation SOURCES test_conservation.cpp LIBS bubbly_framework)
 bubbly_add_test(test_time_order SOURCES test_time_order.cpp LIBS bubbly_framework)

@@ -50,3 +50,29 @@ TEST_CASE("Tait specific energy is the integral of (p - p_out)/rho^2", "[eos]") 
     CHECK(tait_specific_energy(t, rho, p_out) == Approx(s).epsilon(1e-10).margin(1e-12));
   }
 }
+
+#include "framework/closures.hpp"
+#include "framework/fields.hpp"
+
+TEST_CASE("cut-off closure: Tait in compression, p_void in tension", "[eos]") {
+  // model.md §2: p = p_ref + B((rho/rho0)^n - 1) for rho >= rho0, p = p_void below.
+  const Tait t = Tait::from(TaitParams{});
+  CutoffClosure cutoff(t, 2500.0);
+  ParticleStore store;
+  store.declare("test", {{{"rho", "kg/m^3", 1, true, ""}, Access::write}});
+  store.declare(cutoff.name(), cutoff.fields());
+  store.allocate(3, "test");
+  double* rho = store.data("rho");
+  rho[0] = 999.0, rho[1] = 1000.0, rho[2] = 1006.58;
+  cutoff.bind(store);
+  cutoff.evaluate(3);
+  const double* p = store.data("p");
+  CHECK(p[0] == 2500.0);
+  CHECK(p[1] == Approx(101325.0));
+  CHECK(p[2] == Approx(tait_pressure(t, 1006.58)));
+  // In tension the signal speed stays that of the liquid, so the CFL bound does not relax.
+  CHECK(store.data("c")[0] == Approx(1500.0));
+  // Its energy is the work of p_void against the outside pressure below rho0.
+  CHECK(cutoff.specific_energy(0, 101325.0) ==
+        Approx((2500.0 - 101325.0) * (1.0 / 1000.0 - 1.0 / 999.0)));
+}
