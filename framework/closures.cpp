@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include "framework/gas_phase.hpp"
+
 namespace bubbly {
 
 std::vector<FieldUse> TaitClosure::fields() const {
@@ -70,7 +72,9 @@ std::unique_ptr<Closure> make_liquid_closure(const Scene& scene) {
   const Tait tait = tait_from_scene(scene);
   const std::string closure = scene.string("eos.closure");
   if (closure == "tait") return std::make_unique<TaitClosure>(tait);
-  if (closure == "cutoff") return std::make_unique<CutoffClosure>(tait, scene.real("eos.p_void"));
+  if (closure == "cutoff") return std::make_unique<CutoffClosure>(tait, void_pressure_from_scene(scene));
+  if (closure == "two_phase")
+    return std::make_unique<TwoPhaseClosure>(tait, void_pressure_from_scene(scene));
   scene.fail("eos.closure", "closure '" + closure + "' is not available in this build yet");
 }
 

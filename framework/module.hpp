@@ -17,6 +17,14 @@ namespace bubbly {
 /// Named global sums a module contributes to probes.csv (mass, momentum, energy terms...).
 using Sums = std::vector<std::pair<std::string, double>>;
 
+/// Rows of a CSV file a module appends to as events happen (stage changes...); the output
+/// writes the new rows out at every output time and at the end.
+struct EventTable {
+  std::string file;
+  std::string header;
+  std::vector<std::string> rows;
+};
+
 class Module {
  public:
   virtual ~Module() = default;
@@ -26,6 +34,8 @@ class Module {
   virtual void bind(ParticleStore& store) = 0;
   /// Global sums at the current state, appended to `out`.
   virtual void sums(Sums& /*out*/) const {}
+  /// Events this module records, or none.
+  virtual const EventTable* events() const { return nullptr; }
 };
 
 /// Derives fields pointwise from others: p and the signal speed c from rho (and K, R).

@@ -65,6 +65,12 @@ RunOutput::RunOutput(std::string dir, const Scene& scene, const ParticleStore& s
   // Stale results of an earlier run in the same folder would be mixed with ours.
   for (const char* f : {"snapshots.h5", "snapshots.xdmf", "probes.csv", "summary.json"})
     fs::remove(fs::path(dir_) / f);
+  events_written_.assign(modules_.size(), 0);
+  for (std::size_t k = 0; k < modules_.size(); ++k)
+    if (const EventTable* e = modules_[k]->events()) {
+      std::ofstream out(fs::path(dir_) / e->file, std::ios::trunc);
+      out << e->header << "\n";
+    }
   for (const auto& e : fs::directory_iterator(fs::path(dir_) / "snapshots")) fs::remove(e.path());
   std::ostringstream toml_text;
   toml_text << "# scene as resolved: defaults and --set applied\n" << scene.resolved() << "\n";
@@ -98,6 +104,17 @@ void RunOutput::series(double t) {
     for (const auto* f : scalars) row += fmt::format(",{:.12e}", store_.data(f->name)[p]);
   fmt::print(probes_file_, "{}\n", row);
   std::fflush(probes_file_);  // a crash keeps every finished row
+  write_events();
+}
+
+void RunOutput::write_events() {
+  for (std::size_t k = 0; k < modules_.size(); ++k) {
+    const EventTable* e = modules_[k]->events();
+    if (!e || events_written_[k] == e->rows.size()) continue;
+    std::ofstream out(fs::path(dir_) / e->file, std::ios::app);
+    for (std::size_t r = events_written_[k]; r < e->rows.size(); ++r) out << e->rows[r] << "\n";
+    events_written_[k] = e->rows.size();
+  }
 }
 
 void RunOutput::snapshot(double t) {
@@ -135,6 +152,7 @@ void RunOutput::snapshot(double t) {
   fs::rename(tmp_path, final_path);
   snapshot_times_.push_back(t);
   write_master();
+  write_events();
 }
 
 void RunOutput::write_master() {
@@ -186,6 +204,7 @@ void RunOutput::write_master() {
 
 void RunOutput::write_summary(const RunSummary& r) {
   progress_.finish();
+  write_events();
   nlohmann::ordered_json j;
   j["scene"] = scene_.name();
   j["status"] = r.status;

@@ -40,6 +40,7 @@ class RunOutput final : public Observer {
 
  private:
   void write_master();
+  void write_events();
   std::string dir_;
   const Scene& scene_;
   const ParticleStore& store_;
@@ -48,6 +49,7 @@ class RunOutput final : public Observer {
   int dim_;
   std::FILE* probes_file_ = nullptr;
   std::vector<double> snapshot_times_;
+  std::vector<std::size_t> events_written_;  ///< rows already written, per module
   ProgressLine progress_;
 };
 

@@ -11,7 +11,7 @@ SchedulerSettings scheduler_settings(const Scene& scene) {
   s.times = scene.reals("times");
   s.dt_out = scene.real("dt_out");
   if (s.dt_out == 0.0) s.dt_out = s.t_end / 100.0;
-  s.splitting = scene.has("sph.splitting") ? scene.string("sph.splitting") : "lie";
+  s.splitting = scene.string("sph.splitting");
   return s;
 }
 
@@ -47,20 +47,52 @@ std::vector<std::size_t> resolve_probes(const Scene& scene, std::size_t count, d
 
 }  // namespace
 
+namespace {
+
+/// The closure the scene names ([eos] closure); the three-stage one needs the gas settings.
+std::unique_ptr<Closure> make_closure(const Scene& scene) {
+  if (scene.string("eos.closure") == "three_stage")
+    return std::make_unique<ThreeStageClosure>(GasPhaseSettings::from_scene(scene));
+  return make_liquid_closure(scene);
+}
+
+}  // namespace
+
 ParticleSimulation::ParticleSimulation(const Scene& scene)
-    : scene_(scene), settings_(SphSettings::from_scene(scene)),
-      closure_(make_liquid_closure(scene)), sph_(make_sph_operator(settings_, *closure_)),
-      scheduler_(scheduler_settings(scene), {sph_.get()}) {
+    : scene_(scene), settings_(SphSettings::from_scene(scene)), closure_(make_closure(scene)),
+      sph_(make_sph_operator(settings_, *closure_)), scheduler_(scheduler_settings(scene), {}) {
+  // Only what the scene models exists: the gas phase's operators and fields come with its
+  // closure.
+  const std::string closure = scene.string("eos.closure");
+  if (closure == "three_stage") {
+    auto& three = static_cast<ThreeStageClosure&>(*closure_);
+    before_.push_back(
+        std::make_unique<GasPhaseOperator>(GasPhaseSettings::from_scene(scene), three, *sph_));
+  } else if (closure == "two_phase") {
+    after_.push_back(std::make_unique<ConcentrationInterpolant>(*sph_));
+  }
   for (const Module* m : modules()) store_.declare(m->name(), m->fields());
   store_.allocate(sph_->particle_count(), scene.file());
   closure_->bind(store_);
-  sph_->bind(store_);
-  sph_->initialise(0.0);
+  for (Operator* op : operators()) op->bind(store_);
+  // The gas phase first: the hydrodynamics' initial pressure reads its fields.
+  for (Operator* op : operators()) op->initialise(0.0);
+  scheduler_ = Scheduler(scheduler_settings(scene), operators());
   probes_ = resolve_probes(scene, sph_->particle_count(), settings_.spacing);
 }
 
+std::vector<Operator*> ParticleSimulation::operators() const {
+  std::vector<Operator*> ops;
+  for (const auto& op : before_) ops.push_back(op.get());
+  ops.push_back(sph_.get());
+  for (const auto& op : after_) ops.push_back(op.get());
+  return ops;
+}
+
 std::vector<const Module*> ParticleSimulation::modules() const {
-  return {sph_.get(), closure_.get()};
+  std::vector<const Module*> m{closure_.get()};
+  for (Operator* op : operators()) m.push_back(op);
+  return m;
 }
 
 Sums ParticleSimulation::sums() const {
@@ -72,7 +104,7 @@ Sums ParticleSimulation::sums() const {
 void ParticleSimulation::run_quiet(long max_steps, Observer* observer) {
   SchedulerSettings s = scheduler_settings(scene_);
   s.max_steps = max_steps;
-  scheduler_ = Scheduler(s, {sph_.get()});
+  scheduler_ = Scheduler(s, operators());
   scheduler_.run(0.0, observer);
 }
 

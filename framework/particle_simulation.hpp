@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "framework/closures.hpp"
+#include "framework/gas_phase.hpp"
 #include "framework/fields.hpp"
 #include "framework/registry.hpp"
 #include "framework/scheduler.hpp"
@@ -33,11 +34,14 @@ class ParticleSimulation final : public Simulation {
 
  private:
   std::vector<const Module*> modules() const;
+  std::vector<Operator*> operators() const;
   Scene scene_;
   SphSettings settings_;
   ParticleStore store_;
   std::unique_ptr<Closure> closure_;
   std::unique_ptr<SphOperator> sph_;
+  /// Operators before the hydrodynamics in the splitting (the bubble step), and after it.
+  std::vector<std::unique_ptr<Operator>> before_, after_;
   std::vector<std::size_t> probes_;
   Scheduler scheduler_;
 };

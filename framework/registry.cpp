@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include "framework/integrator_keys.hpp"
+#include "framework/bubble_scene.hpp"
 #include "framework/particle_simulation.hpp"
 
 namespace bubbly {
@@ -14,7 +16,7 @@ ModuleKeys run_keys() {
   auto& k = m.keys;
   k.push_back(KeySpec::string("", "name", {}, "scene name (empty: the file name without .toml)")
                   .fallback(std::string("")));
-  k.push_back(KeySpec::string("", "kind", {"sph"}, "what the scene simulates"));
+  k.push_back(KeySpec::string("", "kind", {"sph", "bubble"}, "what the scene simulates"));
   k.push_back(KeySpec::real("", "t_end", "s", "end time").above(0));
   k.push_back(KeySpec::real_list("", "times", "s", "snapshot times (written to snapshots.h5)")
                   .at_least(0)
@@ -68,6 +70,9 @@ ModuleKeys sph_keys() {
   k.push_back(KeySpec::real(t, "p_ambient", "Pa", "pressure at the free boundary from t = 0")
                   .at_least(0)
                   .fallback(101325.0));
+  k.push_back(KeySpec::string(t, "splitting", {"lie", "strang"},
+                              "how the operators (bubbles, hydrodynamics) are composed in a step")
+                  .fallback(std::string("strang")));
   k.push_back(KeySpec::string(t, "left_boundary", {"wall", "free"},
                               "boundary at x = 0: rigid wall (mirror particles) or free")
                   .fallback(std::string("wall")));
@@ -84,9 +89,10 @@ ModuleKeys eos_keys() {
   ModuleKeys m{"eos", "Liquid equation of state (Tait, own reference state) and the closure.",
                {{{"", "kind", {"sph"}}}}, {}};
   auto& k = m.keys;
-  k.push_back(KeySpec::string("eos", "closure", {"tait", "cutoff"},
+  k.push_back(KeySpec::string("eos", "closure", {"tait", "cutoff", "two_phase", "three_stage"},
                               "tait: single-phase Tait, tension allowed; cutoff: p = p_void "
-                              "where rho < rho0")
+                              "where rho < rho0; two_phase: the seed's model (1); "
+                              "three_stage: bubbles (IKW), then model (1), then K by inertia")
                   .fallback(std::string("tait")));
   k.push_back(KeySpec::real("eos", "p_ref", "Pa", "Tait reference pressure").at_least(0).fallback(101325.0));
   k.push_back(KeySpec::real("eos", "rho0", "kg/m^3", "liquid density at p_ref").above(0).fallback(1000.0));
@@ -95,12 +101,52 @@ ModuleKeys eos_keys() {
   return m;
 }
 
-ModuleKeys cutoff_keys() {
-  ModuleKeys m{"eos.cutoff", "Pressure where the liquid would be in tension.",
-               {{{"", "kind", {"sph"}}, {"eos", "closure", {"cutoff"}}}}, {}};
-  m.keys.push_back(KeySpec::real("eos", "p_void", "Pa", "pressure where rho < rho0 (absolute)")
-                       .at_least(0)
-                       .fallback(0.0));
+ModuleKeys void_keys() {
+  ModuleKeys m{"eos.void", "Pressure where the liquid would be in tension (no gas to fill it).",
+               {{{"", "kind", {"sph"}}, {"eos", "closure", {"cutoff", "two_phase"}}}}, {}};
+  m.keys.push_back(KeySpec::string("eos", "p_void", {"zero", "ambient"},
+                                   "pressure where rho < rho0: 0, or p_ambient (the seed's \"0\" "
+                                   "read as absolute or as gauge)")
+                       .fallback(std::string("zero")));
+  return m;
+}
+
+ModuleKeys void_gas_keys() {
+  ModuleKeys m{"eos.void_gas", "Pressure of stages 2 and 3 of the three-stage scheme.",
+               {{{"", "kind", {"sph"}}, {"eos", "closure", {"three_stage"}}}}, {}};
+  m.keys.push_back(KeySpec::string("eos", "p_void", {"gas", "zero", "ambient"},
+                                   "pressure in stages 2-3: the particle's own gas expanding "
+                                   "polytropically (continuous at the switch), 0, or p_ambient")
+                       .fallback(std::string("gas")));
+  return m;
+}
+
+ModuleKeys bubble_keys() {
+  ModuleKeys m{"bubble", "Bubbles carried by the liquid and the three-stage scheme for K.",
+               {{{"", "kind", {"sph"}}, {"eos", "closure", {"three_stage"}}}}, {}};
+  auto& k = m.keys;
+  const std::string t = "bubble";
+  k.push_back(KeySpec::real(t, "K0", "", "initial gas concentration (volume fraction)")
+                  .at_least(0)
+                  .below(1)
+                  .fallback(1e-4));
+  k.push_back(KeySpec::real(t, "R0", "m", "initial bubble radius").above(0).fallback(5e-6));
+  k.push_back(KeySpec::real(t, "gamma", "", "gas polytropic exponent (1: isothermal)")
+                  .at_least(1)
+                  .fallback(1.4));
+  k.push_back(KeySpec::real(t, "K_switch", "", "K at which stage 1 (bubbles) gives way to stage 2")
+                  .above(0)
+                  .below(1)
+                  .fallback(0.2));
+  k.push_back(KeySpec::string(t, "stage3_law", {"linear", "hyperbolic"},
+                              "K beyond the no-neighbour limit: dK/dt held (the seed), or "
+                              "1 - K ~ 1/(t - t*) with the same initial rate")
+                  .fallback(std::string("linear")));
+  k.push_back(KeySpec::real(t, "rate_window", "s",
+                            "time constant over which the rate of K is filtered in stage 2 "
+                            "(the rate stage 3 keeps)")
+                  .above(0)
+                  .fallback(1e-6));
   return m;
 }
 
@@ -148,10 +194,14 @@ Registry builtin_registry() {
   r.declare(run_keys());
   r.declare(sph_keys());
   r.declare(eos_keys());
-  r.declare(cutoff_keys());
+  r.declare(void_keys());
+  r.declare(void_gas_keys());
+  r.declare(bubble_keys());
+  r.declare(integrator_module_keys());
   r.add_kind("sph", [](const Scene& scene, const Log&) -> std::unique_ptr<Simulation> {
     return std::make_unique<ParticleSimulation>(scene);
   });
+  register_bubble_scene(r);
   return r;
 }
 

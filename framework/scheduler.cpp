@@ -29,6 +29,9 @@ void Scheduler::run(double t0, Observer* observer) {
   while (next_snapshot < s_.times.size() && s_.times[next_snapshot] < t0) ++next_snapshot;
   long series_index = 0;
   auto series_time = [&](long k) { return t0 + static_cast<double>(k) * s_.dt_out; };
+  // Output times computed two ways (k dt_out, a listed time) differ by round-off; within this
+  // they are one time, or the loop would take a step of 1e-21 s to go from one to the other.
+  const double same_time = 1e-12 * std::max(std::abs(s_.t_end), std::abs(t0));
 
   // The step sequence must not depend on whether anyone is watching: indices advance and
   // steps land on output times with or without an observer.
@@ -36,14 +39,15 @@ void Scheduler::run(double t0, Observer* observer) {
     for (auto* op : ops_) op->synchronise();
   };
   auto emit = [&]() {
-    const bool due = (s_.dt_out > 0 && t_ >= series_time(series_index)) ||
-                     (next_snapshot < s_.times.size() && s_.times[next_snapshot] <= t_);
+    const double reached = t_ + same_time;
+    const bool due = (s_.dt_out > 0 && reached >= series_time(series_index)) ||
+                     (next_snapshot < s_.times.size() && s_.times[next_snapshot] <= reached);
     if (due && observer) sync();
-    if (s_.dt_out > 0 && t_ >= series_time(series_index)) {
+    if (s_.dt_out > 0 && reached >= series_time(series_index)) {
       if (observer) observer->series(t_);
-      while (series_time(series_index) <= t_) ++series_index;
+      while (series_time(series_index) <= reached) ++series_index;
     }
-    while (next_snapshot < s_.times.size() && s_.times[next_snapshot] <= t_) {
+    while (next_snapshot < s_.times.size() && s_.times[next_snapshot] <= reached) {
       if (observer) observer->snapshot(t_);
       ++next_snapshot;
     }
@@ -51,7 +55,7 @@ void Scheduler::run(double t0, Observer* observer) {
   };
   emit();
 
-  while (t_ < s_.t_end && (s_.max_steps < 0 || steps_ < s_.max_steps)) {
+  while (t_ < s_.t_end - same_time && (s_.max_steps < 0 || steps_ < s_.max_steps)) {
     double dt = std::numeric_limits<double>::infinity();
     for (auto* op : ops_) dt = std::min(dt, op->stable_step());
     // An impulsive start (a pressure jump at t0) is not resolved by the CFL step: start far

@@ -84,6 +84,7 @@ class SphHydro final : public SphOperator {
     c_ = store.data("c");
     acc_.assign(n_ * D, 0.0);
     drho_.assign(n_, 0.0);
+    neighbours_.assign(n_, 0);
     pr2_.assign(n_, 0.0);
     x0_.assign(n_ * D, 0.0);
     v0_.assign(n_ * D, 0.0);
@@ -165,8 +166,20 @@ class SphHydro final : public SphOperator {
   void summation_density(double* out) const override {
     CellList<D> cells;
     cells.build(x_, n_, radius_);
-    summation_into(cells, out);
+    std::vector<double> ones(n_, 1.0);
+    kernel_sum(cells, m_, ones.data(), out);
   }
+
+  void interpolate(const double* f, double* out) const override {
+    CellList<D> cells;
+    cells.build(x_, n_, radius_);
+    std::vector<double> volume(n_);
+    for (std::size_t i = 0; i < n_; ++i) volume[i] = m_[i] / rho_[i];
+    kernel_sum(cells, volume.data(), f, out);
+  }
+
+  const int* neighbour_counts() const override { return neighbours_.data(); }
+  const double* density_rate() const override { return drho_.data(); }
 
  private:
   // --- the lattice moments of model.md §7 -------------------------------------------------
@@ -356,6 +369,7 @@ class SphHydro final : public SphOperator {
     const double* __restrict c = c_;
     double* __restrict acc = acc_.data();
     double* __restrict drho_out = drho_.data();
+    int* __restrict count_out = neighbours_.data();
 #pragma omp parallel for num_threads(s_.threads) schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       double a[D] = {};
@@ -363,6 +377,7 @@ class SphHydro final : public SphOperator {
       double xi[D], vi[D];
       for (int k = 0; k < D; ++k) xi[k] = x[k * n + i], vi[k] = v[k * n + i];
       const Self si{rho[i], pr2[i], c[i]};
+      int count = 0;
       cells.for_each_candidate(x, i, [&](std::size_t j) {
         double dx[D], r2 = 0.0;
         for (int k = 0; k < D; ++k) {
@@ -370,12 +385,15 @@ class SphHydro final : public SphOperator {
           r2 += dx[k] * dx[k];
         }
         if (r2 >= r2max || j == i) return;
+        ++count;
         double dv[D];
         for (int k = 0; k < D; ++k) dv[k] = vi[k] - v[k * n + j];
         interact<Momentum, Continuity>(si, dx, dv, r2, m[j], rho[j], pr2[j], c[j], a, drho);
       });
-      if constexpr (Momentum)
+      if constexpr (Momentum) {
         for (int k = 0; k < D; ++k) acc[k * n + i] = a[k];
+        count_out[i] = count;
+      }
       if constexpr (Continuity) drho_out[i] = drho;
     }
     if (wall_) wall_sweep<Momentum, Continuity>(cells);
@@ -403,6 +421,7 @@ class SphHydro final : public SphOperator {
           r2 += dx[k] * dx[k];
         }
         if (r2 >= r2max) continue;
+        if constexpr (Momentum) ++neighbours_[i];
         interact<Momentum, Continuity>(si, dx, dv, r2, m_[j], rho_[j], pr2_[j], c_[j], a, drho);
       }
       if constexpr (Momentum) {
@@ -422,7 +441,9 @@ class SphHydro final : public SphOperator {
     });
   }
 
-  void summation_into(const CellList<D>& cells, double* out) const {
+  /// out_i = sum_j w_j f_j W_ij / M0 over neighbours, self and mirror images: summation
+  /// density with w = m, f = 1; the interpolant with w = m/rho.
+  void kernel_sum(const CellList<D>& cells, const double* w, const double* f, double* out) const {
     const double r2max = radius_ * radius_;
     const std::size_t n = n_;
     std::vector<double> result(n);
@@ -437,7 +458,7 @@ class SphHydro final : public SphOperator {
           const double d = x_[k * n + i] - x_[k * n + j];
           r2 += d * d;
         }
-        if (r2 < r2max) sum += m_[j] * Kernel::value(std::sqrt(r2), h_);
+        if (r2 < r2max) sum += w[j] * f[j] * Kernel::value(std::sqrt(r2), h_);
       });
       if (wall_ && x_[i] < radius_)
         for (std::size_t j : near) {
@@ -446,11 +467,16 @@ class SphHydro final : public SphOperator {
             const double d = x_[k * n + i] - (k == 0 ? -x_[j] : x_[k * n + j]);
             r2 += d * d;
           }
-          if (r2 < r2max) sum += m_[j] * Kernel::value(std::sqrt(r2), h_);
+          if (r2 < r2max) sum += w[j] * f[j] * Kernel::value(std::sqrt(r2), h_);
         }
       result[i] = sum * value_scale_;
     }
     std::copy(result.begin(), result.end(), out);
+  }
+
+  void summation_into(const CellList<D>& cells, double* out) const {
+    std::vector<double> ones(n_, 1.0);
+    kernel_sum(cells, m_, ones.data(), out);
   }
 
   SphSettings s_;
@@ -466,6 +492,7 @@ class SphHydro final : public SphOperator {
   double *x_ = nullptr, *v_ = nullptr, *m_ = nullptr, *rho_ = nullptr, *p_ = nullptr,
          *c_ = nullptr;
   std::vector<double> acc_, drho_, pr2_, x0_, v0_, rho0_;
+  std::vector<int> neighbours_;
   std::vector<std::size_t> near_;
   CellList<D> cells_;  ///< rebuilt every sweep, its storage kept
 };

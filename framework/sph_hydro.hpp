@@ -43,6 +43,14 @@ class SphOperator : public Operator {
   /// Recomputes summation density into `out` (the neighbour-count view of the particles,
   /// also when the dynamics uses the continuity equation).
   virtual void summation_density(double* out) const = 0;
+  /// The SPH interpolant f~_i = sum_j (m_j / rho_j) f_j W_ij (seed eq. 5; self and mirror
+  /// images included, normalised by the lattice moment M0 like summation density).
+  virtual void interpolate(const double* f, double* out) const = 0;
+  /// Neighbours within the kernel's support (mirror images included) at the last momentum
+  /// sweep: zero means the particle has none, the seed's no-neighbour limit.
+  virtual const int* neighbour_counts() const = 0;
+  /// d rho / dt of the last momentum sweep (the midpoint rate), kg/m^3/s.
+  virtual const double* density_rate() const = 0;
 };
 
 /// Builds the operator for the settings' dimension and kernel; `closure` must outlive it.

@@ -74,6 +74,17 @@ struct IkwParticleSystem {
             -3.0 * p.gamma};
   }
 
+  /// The same medium at another frozen density: only the density-dependent constants change
+  /// (make() costs two powers; this, none), for a batch rebuilt every step.
+  BUBBLY_HD IkwParticleSystem at_density(double rho_new) const {
+    IkwParticleSystem s = *this;
+    s.k_coef = k_coef * (rho_new / rho);
+    s.rho = rho_new;
+    s.inv_rho = 1.0 / rho_new;
+    s.rho_ratio = rho_new / tait.rho0;
+    return s;
+  }
+
   BUBBLY_HD double concentration(double R) const { return k_coef * R * R * R; }
   BUBBLY_HD double liquid_density(double R) const { return rho / (1.0 - concentration(R)); }
   BUBBLY_HD double pressure(double R) const { return tait_pressure(tait, liquid_density(R)); }

@@ -93,11 +93,12 @@ TEST_CASE("defaults are filled in and only active modules' keys exist", "[scene]
   CHECK(s.string("sph.kernel") == "cubic_spline");
   CHECK(s.string("eos.closure") == "tait");
   CHECK(s.is_active("sph"));
-  CHECK_FALSE(s.is_active("eos.cutoff"));
+  CHECK_FALSE(s.is_active("eos.void"));
   CHECK_FALSE(s.has("eos.p_void"));
   const Scene cut = test::scene_from(test::seed_liquid_layer(1e-3, 1e-6), {"eos.closure=cutoff"});
-  CHECK(cut.is_active("eos.cutoff"));
-  CHECK(cut.real("eos.p_void") == 0.0);
+  CHECK(cut.is_active("eos.void"));
+  CHECK_FALSE(cut.is_active("bubble"));
+  CHECK(cut.string("eos.p_void") == "zero");
 }
 
 TEST_CASE("docs/scene-keys.md is generated from the declarations", "[scene][docs]") {

@@ -1,0 +1,337 @@
+#include "framework/gas_phase.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "framework/closures.hpp"
+#include "framework/errors.hpp"
+#include "framework/integrator_keys.hpp"
+#include "solvers/batch.hpp"
+
+namespace bubbly {
+
+
+double void_pressure_from_scene(const Scene& scene) {
+  const std::string v = scene.string("eos.p_void");
+  return v == "ambient" ? scene.real("sph.p_ambient") : 0.0;
+}
+
+GasPhaseSettings GasPhaseSettings::from_scene(const Scene& scene) {
+  GasPhaseSettings s;
+  const Tait t = tait_from_scene(scene);
+  s.ikw.liquid = {t.p_ref, t.rho0, t.c0, t.n};
+  s.ikw.p1 = scene.real("sph.p_initial");
+  s.ikw.K0 = scene.real("bubble.K0");
+  s.ikw.R0 = scene.real("bubble.R0");
+  s.ikw.gamma = scene.real("bubble.gamma");
+  s.p_ambient = scene.real("sph.p_ambient");
+  s.K_switch = scene.real("bubble.K_switch");
+  const std::string v = scene.string("eos.p_void");
+  s.p_void = v == "gas" ? VoidPressure::gas : v == "ambient" ? VoidPressure::ambient
+                                                             : VoidPressure::zero;
+  s.hyperbolic = scene.string("bubble.stage3_law") == "hyperbolic";
+  s.rate_window = scene.real("bubble.rate_window");
+  s.method = integrator_from_scene(scene);
+  const double scale[2] = {s.ikw.R0, 1.0};  // R in m, R' in m/s
+  s.tolerances = tolerances_from_scene<2>(scene, scale);
+  s.control = step_control_from_scene(scene);
+  s.threads = static_cast<int>(scene.integer("threads"));
+  return s;
+}
+
+// --- ThreeStageClosure -----------------------------------------------------------------------
+
+ThreeStageClosure::ThreeStageClosure(const GasPhaseSettings& s)
+    : s_(s), medium_(IkwParticleSystem::make(s.ikw, ikw_initial_density(s.ikw))) {
+  const double rho1 = ikw_initial_density(s.ikw);
+  void_gas_ = {medium_.gas.p_g0, s.ikw.K0, rho1, s.ikw.gamma};
+  bubbles_per_mass_ = s.ikw.K0 / (rho1 * 4.0 / 3.0 * std::numbers::pi * std::pow(s.ikw.R0, 3));
+}
+
+std::vector<FieldUse> ThreeStageClosure::fields() const {
+  return {{{"rho", "kg/m^3", 1, true, "mixture density"}, Access::read},
+          {{"m", "kg", 1, true, "particle mass"}, Access::read},
+          {{"R", "m", 1, true, "bubble radius"}, Access::read},
+          {{"Rdot", "m/s", 1, true, "bubble wall velocity"}, Access::read},
+          {{"stage", "", 1, true, "stage of the gas-concentration scheme (1, 2, 3)"}, Access::read},
+          {{"p", "Pa", 1, true, "pressure of the medium (absolute)"}, Access::write},
+          {{"c", "m/s", 1, false, "signal speed (frozen sound speed c_l / (1 - K))"}, Access::write},
+          {{"K", "", 1, true, "gas concentration (volume fraction), the particle's own value"},
+           Access::write},
+          {{"p_gas", "Pa", 1, true, "gas pressure in the bubbles"}, Access::write}};
+}
+
+void ThreeStageClosure::bind(ParticleStore& store) {
+  n_ = store.size();
+  rho_ = store.data("rho");
+  m_ = store.data("m");
+  R_ = store.data("R");
+  Rdot_ = store.data("Rdot");
+  stage_ = store.data("stage");
+  p_ = store.data("p");
+  c_ = store.data("c");
+  K_ = store.data("K");
+  p_gas_ = store.data("p_gas");
+}
+
+double ThreeStageClosure::void_pressure(double K, double rho) const {
+  switch (s_.p_void) {
+    case VoidPressure::gas: return void_gas_pressure(void_gas_, K, rho);
+    case VoidPressure::ambient: return s_.p_ambient;
+    case VoidPressure::zero: break;
+  }
+  return 0.0;
+}
+
+void ThreeStageClosure::evaluate_one(std::size_t i) {
+  const Tait& t = medium_.tait;
+  const double rho = rho_[i];
+  if (stage_[i] == stage_bubbly) {
+    // The IKW closure with R held (model.md §2): K, rho_l and p algebraic in (rho, R).
+    const IkwParticleSystem sys = medium_.at_density(rho);
+    const double K = sys.concentration(R_[i]);
+    const TaitState l = tait_state(t, rho / (1.0 - K));
+    K_[i] = K;
+    p_[i] = l.p;
+    c_[i] = l.c / (1.0 - K);  // the frozen sound speed, the fastest signal (model.md §7)
+    p_gas_[i] = sys.gas_pressure(R_[i]);
+    return;
+  }
+  if (stage_[i] == stage_foam) K_[i] = model1_concentration(rho, t.rho0);
+  const double K = K_[i];
+  if (K <= 0.0) {  // model (1) in compression: liquid
+    const TaitState l = tait_state(t, rho);
+    p_[i] = l.p;
+    c_[i] = l.c;
+  } else {
+    p_[i] = void_pressure(K, rho);
+    c_[i] = t.c0 / (1.0 - K);
+  }
+  p_gas_[i] = p_[i];  // model (1): gas and liquid pressures equal
+}
+
+void ThreeStageClosure::evaluate(std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i) evaluate_one(i);
+}
+
+double ThreeStageClosure::equilibrium_density(double) const {
+  return ikw_initial_density(s_.ikw);
+}
+
+double ThreeStageClosure::specific_energy(std::size_t i, double p_out) const {
+  // Liquid elastic energy of the liquid phase (absolute pressure) plus the work of the
+  // outside pressure on the mixture's volume 1/rho; the gas has its own term (sums()).
+  const double rho_l = rho_[i] / (1.0 - K_[i]);
+  return tait_specific_energy(medium_.tait, rho_l, 0.0) +
+         p_out * (1.0 / rho_[i] - 1.0 / medium_.tait.rho0);
+}
+
+void ThreeStageClosure::sums(Sums& out) const {
+  double gas = 0.0, bubbles = 0.0;
+  const double g1 = s_.ikw.gamma - 1.0;
+  for (std::size_t i = 0; i < n_; ++i) {
+    // Internal energy of a polytropic gas, p V / (gamma - 1), with V = K / rho per unit mass.
+    gas += m_[i] * K_[i] / rho_[i] * p_gas_[i] / g1;
+    if (stage_[i] == stage_bubbly) {
+      const double rho_l = rho_[i] / (1.0 - K_[i]);
+      const double R = R_[i];
+      bubbles += m_[i] * bubbles_per_mass_ * 2.0 * std::numbers::pi * rho_l * R * R * R * Rdot_[i] * Rdot_[i];
+    }
+  }
+  out.emplace_back("E_gas", gas);
+  out.emplace_back("E_bubble_kinetic", bubbles);
+}
+
+// --- GasPhaseOperator ------------------------------------------------------------------------
+
+GasPhaseOperator::GasPhaseOperator(const GasPhaseSettings& s, ThreeStageClosure& closure,
+                                   SphOperator& sph)
+    : s_(s), closure_(closure), sph_(sph) {}
+
+std::vector<FieldUse> GasPhaseOperator::fields() const {
+  return {{{"rho", "kg/m^3", 1, true, "mixture density"}, Access::read},
+          {{"p", "Pa", 1, true, "pressure of the medium (absolute)"}, Access::read},
+          {{"R", "m", 1, true, "bubble radius"}, Access::write},
+          {{"Rdot", "m/s", 1, true, "bubble wall velocity"}, Access::write},
+          {{"stage", "", 1, true, "stage of the gas-concentration scheme (1, 2, 3)"}, Access::write},
+          {{"K", "", 1, true, "gas concentration (volume fraction), the particle's own value"},
+           Access::write},
+          {{"K_interp", "", 1, true, "SPH interpolant of K (seed eq. 5)"}, Access::write},
+          {{"K3", "", 1, false, "K when stage 3 began"}, Access::write},
+          {{"t3", "s", 1, false, "time stage 3 began"}, Access::write},
+          {{"Kdot", "1/s", 1, false, "rate of K (filtered in stage 2, frozen in 3)"}, Access::write},
+          {{"h_bubble", "s", 1, false, "the bubble integrator's next step"}, Access::write}};
+}
+
+void GasPhaseOperator::bind(ParticleStore& store) {
+  n_ = store.size();
+  rho_ = store.data("rho");
+  p_ = store.data("p");
+  R_ = store.data("R");
+  Rdot_ = store.data("Rdot");
+  stage_ = store.data("stage");
+  K_ = store.data("K");
+  K_interp_ = store.data("K_interp");
+  K3_ = store.data("K3");
+  t3_ = store.data("t3");
+  Kdot_ = store.data("Kdot");
+  h_ = store.data("h_bubble");
+}
+
+void GasPhaseOperator::initialise(double t0) {
+  // A scene that starts above K_switch starts in stage 2: there are no bubbles to speak of.
+  const double first = s_.ikw.K0 > s_.K_switch ? stage_foam : stage_bubbly;
+  for (std::size_t i = 0; i < n_; ++i) {
+    R_[i] = s_.ikw.R0;
+    Rdot_[i] = 0.0;
+    stage_[i] = first;
+    K_[i] = s_.ikw.K0;
+    K3_[i] = t3_[i] = Kdot_[i] = h_[i] = 0.0;
+  }
+  t_last_ = t0;
+}
+
+void GasPhaseOperator::advance(double t, double dt) {
+  // The bubble step: each stage-1 particle's closed (R, R') system with rho frozen at its
+  // value now, over the whole step, sub-stepping on its own (model.md §2).
+  batch_.clear();
+  for (std::size_t i = 0; i < n_; ++i)
+    if (stage_[i] == stage_bubbly) batch_.push_back(i);
+  const long m = static_cast<long>(batch_.size());
+  if (m > 0) {
+    y_.resize(2 * batch_.size());
+    hb_.resize(batch_.size());
+    status_.resize(batch_.size());
+    for (long k = 0; k < m; ++k) {
+      const std::size_t i = batch_[static_cast<std::size_t>(k)];
+      y_[static_cast<std::size_t>(k)] = R_[i];
+      y_[static_cast<std::size_t>(m + k)] = Rdot_[i];
+      hb_[static_cast<std::size_t>(k)] = h_[i];
+    }
+    const IkwParticleSystem& medium = closure_.medium();
+    const ode::BatchResult r = ode::integrate_batch(
+        s_.method,
+        [&](long k) { return medium.at_density(rho_[batch_[static_cast<std::size_t>(k)]]); }, m,
+        t, t + dt, {y_.data(), 0, hb_.data(), status_.data()}, s_.tolerances, s_.control,
+        s_.threads);
+    stats_ += r.stats;
+    if (!r.ok()) {
+      const ode::Failure& f = r.failures.front();
+      throw RunFailure({static_cast<long>(batch_[static_cast<std::size_t>(f.index)]), f.t, "R",
+                        std::string("bubble integrator: ") + ode::status_text(f.status) +
+                            (f.detail.empty() ? "" : " (" + f.detail + ")")});
+    }
+    for (long k = 0; k < m; ++k) {
+      const std::size_t i = batch_[static_cast<std::size_t>(k)];
+      R_[i] = y_[static_cast<std::size_t>(k)];
+      Rdot_[i] = y_[static_cast<std::size_t>(m + k)];
+      h_[i] = hb_[static_cast<std::size_t>(k)];
+    }
+  }
+  // Stage 3: K by its law, exactly (not integrated), from the moment the stage began.
+  for (std::size_t i = 0; i < n_; ++i)
+    if (stage_[i] == stage_lone) {
+      const double since = t + dt - t3_[i];
+      K_[i] = s_.hyperbolic ? stage3_hyperbolic(K3_[i], Kdot_[i], since)
+                            : stage3_linear(K3_[i], Kdot_[i], since, s_.k_cap);
+    }
+}
+
+void GasPhaseOperator::switch_stage(std::size_t i, double to, double t) {
+  const double from = stage_[i], K_before = K_[i], p_before = p_[i];
+  stage_[i] = to;
+  if (to == stage_lone) {
+    K3_[i] = K_[i];
+    t3_[i] = t;
+  }
+  closure_.evaluate_one(i);
+  stages_.rows.push_back(fmt::format("{:.10e},{},{:.0f},{:.0f},{:.10e},{:.10e},{:.10e},{:.10e}", t,
+                                     i, from, to, K_before, K_[i], p_before, p_[i]));
+}
+
+void GasPhaseOperator::finish_step(double t) {
+  const double dt = t - t_last_;
+  t_last_ = t;
+  closure_.evaluate(n_);  // K and p at the end of the step
+  const int* neighbours = sph_.neighbour_counts();
+  const double* drho = sph_.density_rate();
+  const double rho0 = closure_.medium().tait.rho0;
+  // The rate K would be frozen at is filtered over a fixed physical time: a one-step
+  // difference is noisy, and the rate must not depend on the step (docs/gas-concentration.md).
+  const double weight = 1.0 - std::exp(-dt / s_.rate_window);
+  for (std::size_t i = 0; i < n_; ++i) {
+    const double stage = stage_[i];
+    if (stage == stage_bubbly) {
+      if (K_[i] > s_.K_switch) {
+        switch_stage(i, stage_foam, t);
+        Kdot_[i] = rho_[i] < rho0 ? -drho[i] / rho0 : 0.0;
+      }
+    } else if (stage == stage_foam) {
+      const double rate = rho_[i] < rho0 ? -drho[i] / rho0 : 0.0;
+      Kdot_[i] += weight * (rate - Kdot_[i]);
+      if (neighbours[i] == 0 && K_[i] > 0.0) switch_stage(i, stage_lone, t);
+    } else if (neighbours[i] > 0) {
+      switch_stage(i, stage_foam, t);  // a lone particle that meets others again
+    }
+  }
+}
+
+void GasPhaseOperator::synchronise() {
+  closure_.evaluate(n_);
+  sph_.interpolate(K_, K_interp_);
+}
+
+// --- TwoPhaseClosure ---------------------------------------------------------------------------
+
+std::vector<FieldUse> TwoPhaseClosure::fields() const {
+  return {{{"rho", "kg/m^3", 1, true, "mixture density"}, Access::read},
+          {{"p", "Pa", 1, true, "pressure of the medium (absolute)"}, Access::write},
+          {{"c", "m/s", 1, false, "signal speed"}, Access::write},
+          {{"K", "", 1, true, "gas concentration, model (1)"}, Access::write}};
+}
+
+void TwoPhaseClosure::bind(ParticleStore& store) {
+  rho_ = store.data("rho");
+  p_ = store.data("p");
+  c_ = store.data("c");
+  K_ = store.data("K");
+}
+
+void TwoPhaseClosure::evaluate(std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i) {
+    const double rho = rho_[i];
+    K_[i] = model1_concentration(rho, tait_.rho0);
+    if (K_[i] > 0.0) {
+      p_[i] = p_void_;
+      c_[i] = tait_.c0 / (1.0 - K_[i]);
+    } else {
+      const TaitState l = tait_state(tait_, rho);
+      p_[i] = l.p;
+      c_[i] = l.c;
+    }
+  }
+}
+
+double TwoPhaseClosure::specific_energy(std::size_t i, double p_out) const {
+  const double r = rho_[i];
+  if (r >= tait_.rho0) return tait_specific_energy(tait_, r, p_out);
+  return (p_void_ - p_out) * (1.0 / tait_.rho0 - 1.0 / r);
+}
+
+// --- ConcentrationInterpolant ------------------------------------------------------------------
+
+std::vector<FieldUse> ConcentrationInterpolant::fields() const {
+  return {{{"K", "", 1, true, "gas concentration"}, Access::read},
+          {{"K_interp", "", 1, true, "SPH interpolant of K (seed eq. 5)"}, Access::write}};
+}
+
+void ConcentrationInterpolant::bind(ParticleStore& store) {
+  K_ = store.data("K");
+  K_interp_ = store.data("K_interp");
+}
+
+void ConcentrationInterpolant::synchronise() { sph_.interpolate(K_, K_interp_); }
+
+}  // namespace bubbly

@@ -1,0 +1,146 @@
+#pragma once
+// The gas phase of a bubbly layer: the seed's three-stage scheme for the concentration K
+// (model.md §3) and the single-closure model (1) it is compared with.
+//
+//   ThreeStageClosure  (Closure)   p, c, K, p_gas from rho and the particle's stage:
+//                                  stage 1 from (rho, R): the IKW closure, R held;
+//                                  stage 2: model (1), K = 1 - rho/rho0, p = p_void;
+//                                  stage 3: K from the stage-3 law, p = p_void.
+//   GasPhaseOperator   (Operator)  the bubble step: every stage-1 particle's rho-frozen
+//                                  (R, R') system integrated over the step by the scene's
+//                                  integrator; stage-3 K advanced by its law; after each
+//                                  step the stage changes (stages.csv) and K_interp for output.
+//   TwoPhaseClosure    (Closure)   model (1) alone from t = 0 (no bubbles).
+//
+// The decisions the seed leaves open, and why, are in docs/gas-concentration.md.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "framework/module.hpp"
+#include "framework/scene.hpp"
+#include "framework/sph_hydro.hpp"
+#include "physics/ikw_particle.hpp"
+#include "physics/three_stage.hpp"
+#include "solvers/method.hpp"
+#include "solvers/ode.hpp"
+
+namespace bubbly {
+
+enum class VoidPressure { gas, zero, ambient };
+
+struct GasPhaseSettings {
+  IkwParams ikw;          ///< the medium's initial state: liquid, p1, K0, R0, gamma
+  double p_ambient = 101325.0;
+  double K_switch = 0.2;  ///< stage 1 -> 2
+  VoidPressure p_void = VoidPressure::gas;
+  bool hyperbolic = false;   ///< the stage-3 law: linear (the seed) or hyperbolic
+  double rate_window = 1e-6; ///< time constant of the K-rate filter of stage 2, s
+  double k_cap = 1.0 - 1e-9; ///< where the linear law is held
+  ode::Method method = ode::Method::dopri5;
+  ode::Tolerances<2> tolerances{1e-8, {1e-13, 1e-5}};
+  ode::StepControl control{};
+  int threads = 1;
+
+  static GasPhaseSettings from_scene(const Scene& scene);
+};
+
+/// Stages are stored in a double field (all fields are doubles); these are their values.
+inline constexpr double stage_bubbly = 1.0, stage_foam = 2.0, stage_lone = 3.0;
+
+class ThreeStageClosure final : public Closure {
+ public:
+  explicit ThreeStageClosure(const GasPhaseSettings& s);
+  std::string name() const override { return "eos.three_stage"; }
+  std::vector<FieldUse> fields() const override;
+  void bind(ParticleStore& store) override;
+  void evaluate(std::size_t n) override;
+  void evaluate_one(std::size_t i);
+  double equilibrium_density(double p) const override;
+  double specific_energy(std::size_t i, double p_out) const override;
+  /// Gas and bubble-kinetic energy per unit area (sums for probes.csv).
+  void sums(Sums& out) const override;
+  double void_pressure(double K, double rho) const;
+  const IkwParticleSystem& medium() const { return medium_; }
+
+ private:
+  GasPhaseSettings s_;
+  IkwParticleSystem medium_;  ///< the rho-frozen system at the initial density
+  VoidGas void_gas_;
+  double bubbles_per_mass_;
+  std::size_t n_ = 0;
+  const double *rho_ = nullptr, *R_ = nullptr, *Rdot_ = nullptr, *stage_ = nullptr,
+               *m_ = nullptr;
+  double *p_ = nullptr, *c_ = nullptr, *K_ = nullptr, *p_gas_ = nullptr;
+};
+
+class GasPhaseOperator final : public Operator {
+ public:
+  GasPhaseOperator(const GasPhaseSettings& s, ThreeStageClosure& closure, SphOperator& sph);
+  std::string name() const override { return "gas.three_stage"; }
+  std::vector<FieldUse> fields() const override;
+  void bind(ParticleStore& store) override;
+  void initialise(double t0) override;
+  void advance(double t, double dt) override;
+  void finish_step(double t) override;
+  void synchronise() override;
+  const EventTable* events() const override { return &stages_; }
+  /// ODE statistics summed over the run.
+  const ode::Stats& ode_stats() const { return stats_; }
+
+ private:
+  void switch_stage(std::size_t i, double to, double t);
+  GasPhaseSettings s_;
+  ThreeStageClosure& closure_;
+  SphOperator& sph_;
+  std::size_t n_ = 0;
+  double *R_ = nullptr, *Rdot_ = nullptr, *stage_ = nullptr, *K_ = nullptr, *K_interp_ = nullptr,
+         *K3_ = nullptr, *t3_ = nullptr, *Kdot_ = nullptr, *h_ = nullptr, *p_ = nullptr;
+  const double* rho_ = nullptr;
+  double t_last_ = 0.0;
+  // Batch buffers of the stage-1 particles, kept between steps.
+  std::vector<std::size_t> batch_;
+  std::vector<double> y_, hb_;
+  std::vector<ode::Status> status_;
+  ode::Stats stats_{};
+  EventTable stages_{"stages.csv", "t,particle,from,to,K_before,K_after,p_before,p_after", {}};
+};
+
+/// Model (1) from t = 0: K = 1 - rho/rho0 and p = p_void where rho < rho0, Tait elsewhere.
+class TwoPhaseClosure final : public Closure {
+ public:
+  TwoPhaseClosure(const Tait& tait, double p_void) : tait_(tait), p_void_(p_void) {}
+  std::string name() const override { return "eos.two_phase"; }
+  std::vector<FieldUse> fields() const override;
+  void bind(ParticleStore& store) override;
+  void evaluate(std::size_t n) override;
+  double equilibrium_density(double p) const override { return tait_density(tait_, p); }
+  double specific_energy(std::size_t i, double p_out) const override;
+
+ private:
+  Tait tait_;
+  double p_void_;
+  const double* rho_ = nullptr;
+  double *p_ = nullptr, *c_ = nullptr, *K_ = nullptr;
+};
+
+/// K_interp for output where a scene has K but no gas-phase operator (model (1) alone).
+class ConcentrationInterpolant final : public Operator {
+ public:
+  explicit ConcentrationInterpolant(SphOperator& sph) : sph_(sph) {}
+  std::string name() const override { return "gas.interpolant"; }
+  std::vector<FieldUse> fields() const override;
+  void bind(ParticleStore& store) override;
+  void advance(double, double) override {}
+  void synchronise() override;
+
+ private:
+  SphOperator& sph_;
+  const double* K_ = nullptr;
+  double* K_interp_ = nullptr;
+};
+
+/// The pressure of voids a scene names ([eos] p_void), in Pa, for closures without gas.
+double void_pressure_from_scene(const Scene& scene);
+
+}  // namespace bubbly
