@@ -18,3 +18,4 @@ endfunction()
 
 include(${CMAKE_CURRENT_SOURCE_DIR}/sph.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/ode.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/coupled.cmake)

@@ -1,0 +1,2 @@
+# Tests of the coupled bubbly layer (issue: coupled bubbly-liquid SPH).
+bubbly_add_test(test_coupled SOURCES test_coupled.cpp LIBS bubbly_framework)

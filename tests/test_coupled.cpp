@@ -1,0 +1,135 @@
+// The coupled bubbly layer (the seed scene, model.md §5) against numbers from outside the code:
+// the equilibrium simple-wave velocity (recomputed here by quadrature of the Wood relation),
+// the wall's impulse (p1 - pa) t, and the front position of the acoustic head.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <iostream>
+
+#include "physics/tait.hpp"
+#include "support.hpp"
+
+using namespace bubbly;
+
+namespace {
+
+constexpr double length = 0.05, p1 = 1.519875e7, pa = 101325.0, K0 = 1e-4, gamma_air = 1.4;
+
+std::string seed_scene(double spacing, double t_end, const std::string& extra = "") {
+  return fmt::format(R"(
+kind = "sph"
+t_end = {:.17g}
+[sph]
+length = 0.05
+spacing = {:.17g}
+p_initial = 1.519875e7
+p_ambient = 101325.0
+{}
+[eos]
+closure = "three_stage"
+[bubble]
+K0 = 1e-4
+R0 = 5e-6
+gamma = 1.4
+[integrator]
+integrator = "dopri5"
+rtol = 1e-6
+)",
+                     t_end, spacing, extra);
+}
+
+/// The equilibrium simple-wave velocity behind a release from p1 to pa: u = int dp / (rho c_e)
+/// = int sqrt(-dV/dp) dp, with the mixture's specific volume along adiabatic bubble growth in
+/// pressure equilibrium, V(p) = 1/rho_l(p) + (K0/rho1) (p1/p)^(1/gamma) (Wood's relation in
+/// integral form; van Wijngaarden 1968). Composite Simpson in log p.
+double equilibrium_release_velocity() {
+  const Tait t = Tait::from(TaitParams{});
+  const double rho_l1 = tait_density(t, p1);
+  const double rho1 = rho_l1 * (1.0 - K0);
+  auto dVdp = [&](double p) {
+    const double rho_l = tait_density(t, p), c_l = tait_sound_speed(t, rho_l);
+    return -1.0 / (rho_l * rho_l * c_l * c_l) -
+           K0 / rho1 / gamma_air * std::pow(p1, 1.0 / gamma_air) * std::pow(p, -1.0 / gamma_air - 1.0);
+  };
+  const int n = 20000;
+  const double a = std::log(pa), b = std::log(p1), h = (b - a) / n;
+  double s = 0.0;
+  for (int i = 0; i <= n; ++i) {
+    const double p = std::exp(a + i * h);
+    const double w = (i == 0 || i == n) ? 1.0 : (i % 2 ? 4.0 : 2.0);
+    s += w * std::sqrt(-dVdp(p)) * p;  // dp = p d(log p)
+  }
+  return s * h / 3.0;
+}
+
+}  // namespace
+
+TEST_CASE("the bubbles matter: velocity 2 mm from the free boundary at 10 us", "[coupled]") {
+  const double exact = equilibrium_release_velocity();
+  REQUIRE(exact == Approx(11.28).margin(0.01));  // model.md §5
+  ParticleSimulation sim(test::scene_from(seed_scene(length / 1000, 1e-5)));
+  sim.run_quiet();
+  const double* v = sim.store().data("v");
+  const double* x = sim.store().data("x");
+  // Interpolate v at the Eulerian point 2 mm inside the initial free boundary.
+  double v2 = 0.0;
+  for (std::size_t k = 1; k < sim.store().size(); ++k)
+    if (x[k] >= length - 0.002) {
+      const double s = (length - 0.002 - x[k - 1]) / (x[k] - x[k - 1]);
+      v2 = v[k - 1] + s * (v[k] - v[k - 1]);
+      break;
+    }
+  std::cout << fmt::format("velocity 2 mm from the free boundary at 10 us: {:.4f} m/s (equilibrium "
+                           "simple wave {:.4f}, no bubbles 9.933)\n",
+                           v2, exact);
+  CHECK(v2 == Approx(exact).epsilon(0.03));
+  // and clearly not the liquid's value: the bubbles carry the difference
+  CHECK(v2 > 9.933 * 1.1);
+}
+
+TEST_CASE("coupled layer: the wall's impulse and the decompression front at 10 us", "[coupled]") {
+  ParticleSimulation sim(test::scene_from(seed_scene(length / 1000, 1e-5)));
+  sim.run_quiet();
+  const Sums s = sim.sums();
+  auto sum = [&](const char* name) {
+    for (const auto& [k, v] : s)
+      if (k == std::string(name)) return v;
+    return 0.0 / 0.0;
+  };
+  const double t = 1e-5;
+  const double mass_mean = sum("momentum") / sum("mass");
+  const double exact = (p1 - pa) * t / sum("mass");
+  std::cout << fmt::format("mass-mean velocity {:.5f} m/s, (p1 - pa) t / M = {:.5f}\n", mass_mean,
+                           exact);
+  CHECK(exact == Approx(3.00).margin(0.005));
+  CHECK(mass_mean == Approx(exact).epsilon(0.01));
+  CHECK(std::abs(sum("momentum") - sum("wall_impulse")) <= 1e-11 * sum("wall_impulse"));
+  // The front: the farthest point from the free boundary where p has fallen by 5% of the jump.
+  const double* p = sim.store().data("p");
+  const double* x = sim.store().data("x");
+  double front = 0.0;
+  for (std::size_t k = 0; k < sim.store().size(); ++k)
+    if (p[k] < p1 - 0.05 * (p1 - pa)) {
+      front = length - x[k];
+      break;
+    }
+  std::cout << fmt::format("decompression front at 10 us: {:.4f} cm from the free boundary\n",
+                           100 * front);
+  CHECK(std::abs(front - 0.0153) < 0.001);
+}
+
+TEST_CASE("a scene without bubbles has no bubble fields and no bubble step", "[coupled]") {
+  ParticleSimulation liquid(test::scene_from(test::seed_liquid_layer(1e-3, 1e-6)));
+  for (const char* f : {"R", "Rdot", "K", "K_interp", "stage", "p_gas", "h_bubble"})
+    CHECK_FALSE(liquid.store().has(f));
+  CHECK_FALSE(liquid.scene().is_active("bubble"));
+  CHECK_FALSE(liquid.scene().is_active("integrator"));
+  ParticleSimulation bubbly(test::scene_from(seed_scene(1e-3, 1e-6)));
+  for (const char* f : {"R", "Rdot", "K", "K_interp", "stage", "p_gas"})
+    CHECK(bubbly.store().has(f));
+  // model (1) alone has a gas concentration but no bubbles
+  ParticleSimulation two(test::scene_from(test::seed_liquid_layer(1e-3, 1e-6), {"eos.closure=two_phase"}));
+  CHECK(two.store().has("K"));
+  CHECK(two.store().has("K_interp"));
+  CHECK_FALSE(two.store().has("R"));
+  CHECK_FALSE(two.store().has("stage"));
+}
