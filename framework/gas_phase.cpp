@@ -28,6 +28,7 @@ GasPhaseSettings GasPhaseSettings::from_scene(const Scene& scene) {
   s.ikw.gamma = scene.real("bubble.gamma");
   s.p_ambient = scene.real("sph.p_ambient");
   s.K_switch = scene.real("bubble.K_switch");
+  s.Rdot0 = scene.real("bubble.Rdot0");
   const std::string v = scene.string("eos.p_void");
   s.p_void = v == "gas" ? VoidPressure::gas : v == "ambient" ? VoidPressure::ambient
                                                              : VoidPressure::zero;
@@ -185,7 +186,7 @@ void GasPhaseOperator::initialise(double t0) {
   const double first = s_.ikw.K0 > s_.K_switch ? stage_foam : stage_bubbly;
   for (std::size_t i = 0; i < n_; ++i) {
     R_[i] = s_.ikw.R0;
-    Rdot_[i] = 0.0;
+    Rdot_[i] = s_.Rdot0;
     stage_[i] = first;
     K_[i] = s_.ikw.K0;
     K3_[i] = t3_[i] = Kdot_[i] = h_[i] = 0.0;

@@ -33,6 +33,7 @@ struct GasPhaseSettings {
   IkwParams ikw;          ///< the medium's initial state: liquid, p1, K0, R0, gamma
   double p_ambient = 101325.0;
   double K_switch = 0.2;  ///< stage 1 -> 2
+  double Rdot0 = 0.0;     ///< initial bubble wall velocity, m/s
   VoidPressure p_void = VoidPressure::gas;
   bool hyperbolic = false;   ///< the stage-3 law: linear (the seed) or hyperbolic
   double rate_window = 1e-6; ///< time constant of the K-rate filter of stage 2, s

@@ -134,6 +134,10 @@ ModuleKeys bubble_keys() {
   k.push_back(KeySpec::real(t, "gamma", "", "gas polytropic exponent (1: isothermal)")
                   .at_least(1)
                   .fallback(1.4));
+  k.push_back(KeySpec::real(t, "Rdot0", "m/s",
+                            "initial bubble wall velocity (the bubbles start at R0 in pressure "
+                            "equilibrium; a velocity sets them ringing)")
+                  .fallback(0.0));
   k.push_back(KeySpec::real(t, "K_switch", "", "K at which stage 1 (bubbles) gives way to stage 2")
                   .above(0)
                   .below(1)

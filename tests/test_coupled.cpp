@@ -133,3 +133,65 @@ TEST_CASE("a scene without bubbles has no bubble fields and no bubble step", "[c
   CHECK_FALSE(two.store().has("R"));
   CHECK_FALSE(two.store().has("stage"));
 }
+
+namespace {
+
+/// v, p and R of every particle after a short coupled run at Courant number `cfl`.
+std::vector<double> coupled_state(const std::string& splitting, double cfl) {
+  // A layer at rest at 1 atm whose bubbles start ringing (R' = 1 m/s): the medium's pressure
+  // oscillates with them and the free boundary radiates, all smooth in time (a release would
+  // start with a jump, where any time integrator loses its order).
+  ParticleSimulation sim(test::scene_from(
+      seed_scene(length / 250, 1.5e-6),
+      {"sph.splitting=" + splitting, fmt::format("sph.cfl={}", cfl), "integrator.rtol=1e-11",
+       "dt_out=1.5e-6", "sph.p_initial=101325.0", "bubble.Rdot0=1.0"}));
+  sim.run_quiet();
+  std::vector<double> out;
+  const std::size_t n = sim.store().size();
+  for (const char* f : {"v", "p", "R"}) {
+    const double* d = sim.store().data(f);
+    out.insert(out.end(), d, d + n);
+  }
+  return out;
+}
+
+/// max |f - f_ref| / max |f_ref| over the particles, for f = v, p, R; the largest of the three.
+double relative_difference(const std::vector<double>& a, const std::vector<double>& ref) {
+  const std::size_t n = ref.size() / 3;
+  double worst = 0.0;
+  for (std::size_t f = 0; f < 3; ++f) {
+    double diff = 0.0, scale = 0.0;
+    for (std::size_t i = f * n; i < (f + 1) * n; ++i) {
+      diff = std::max(diff, std::abs(a[i] - ref[i]));
+      scale = std::max(scale, std::abs(ref[i]));
+    }
+    worst = std::max(worst, diff / scale);
+  }
+  return worst;
+}
+
+}  // namespace
+
+TEST_CASE("splitting order: Lie first and Strang second", "[coupled][order]") {
+  // The same short coupled run (1.5 us: several bubble periods) with the step
+  // refined through the Courant number (0.2, 0.1, 0.05), against a step 32 times finer, bubbles integrated to
+  // rtol 1e-11 so that only the splitting and the hydrodynamic step are measured.
+  for (const std::string splitting : {"lie", "strang"}) {
+    const auto ref = coupled_state(splitting, 0.2 / 32);
+    std::vector<double> dts, errs;
+    for (double cfl : {0.2, 0.1, 0.05}) {
+      dts.push_back(cfl);
+      errs.push_back(relative_difference(coupled_state(splitting, cfl), ref));
+    }
+    const double order = test::fitted_order(dts, errs);
+    std::cout << fmt::format("{} splitting: errors {:.3e} {:.3e} {:.3e}, observed order {:.2f}\n",
+                             splitting, errs[0], errs[1], errs[2], order);
+    INFO(splitting);
+    if (splitting == "lie") {
+      CHECK(order > 0.8);
+      CHECK(order < 1.4);
+    } else {
+      CHECK(order > 1.7);
+    }
+  }
+}
