@@ -12,6 +12,7 @@
 // A growing bubble compresses the liquid around it (rho fixed), which makes the system ring at
 // omega^2 = omega0^2 + 3 K c_l^2 / R^2, far above the lone bubble's Minnaert frequency.
 #include <cmath>
+#include <numbers>
 
 #include "physics/bubble_wall.hpp"
 #include "physics/host_device.hpp"
@@ -140,9 +141,8 @@ struct IkwParticleSystem {
 namespace detail {
 /// Nodes and weights of m-point Gauss-Legendre on [-1, 1] by Newton's method on P_m.
 inline void gauss_legendre(int m, double* x, double* w) {
-  const double pi = 3.14159265358979323846;
   for (int i = 0; i < m; ++i) {
-    double z = std::cos(pi * (i + 0.75) / (m + 0.5));
+    double z = std::cos(std::numbers::pi * (i + 0.75) / (m + 0.5));
     double dp = 1.0;
     for (int it = 0; it < 100; ++it) {
       double p0 = 1.0, p1 = z;
