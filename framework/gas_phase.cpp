@@ -8,6 +8,7 @@
 #include "framework/closures.hpp"
 #include "framework/errors.hpp"
 #include "framework/integrator_keys.hpp"
+#include "physics/rayleigh.hpp"
 #include "solvers/batch.hpp"
 
 namespace bubbly {
@@ -29,6 +30,7 @@ GasPhaseSettings GasPhaseSettings::from_scene(const Scene& scene) {
   s.p_ambient = scene.real("sph.p_ambient");
   s.K_switch = scene.real("bubble.K_switch");
   s.Rdot0 = scene.real("bubble.Rdot0");
+  s.frozen_pressure = scene.string("bubble.coupling") == "frozen_pressure";
   const std::string v = scene.string("eos.p_void");
   s.p_void = v == "gas" ? VoidPressure::gas : v == "ambient" ? VoidPressure::ambient
                                                              : VoidPressure::zero;
@@ -212,11 +214,26 @@ void GasPhaseOperator::advance(double t, double dt) {
       hb_[static_cast<std::size_t>(k)] = h_[i];
     }
     const IkwParticleSystem& medium = closure_.medium();
-    const ode::BatchResult r = ode::integrate_batch(
-        s_.method,
-        [&](long k) { return medium.at_density(rho_[batch_[static_cast<std::size_t>(k)]]); }, m,
-        t, t + dt, {y_.data(), 0, hb_.data(), status_.data()}, s_.tolerances, s_.control,
-        s_.threads);
+    auto particle = [&](long k) { return batch_[static_cast<std::size_t>(k)]; };
+    const ode::BatchArrays arrays{y_.data(), 0, hb_.data(), status_.data()};
+    // frozen_density: the closed system of model.md §2, the liquid around the bubble
+    // compressed as it grows. frozen_pressure: the bubble sees the medium's pressure of the
+    // last step as a constant far-field pressure (a plain Rayleigh bubble), the looser
+    // coupling kept as the counter-example of docs/gas-concentration.md.
+    const ode::BatchResult r =
+        s_.frozen_pressure
+            ? ode::integrate_batch(
+                  s_.method,
+                  [&](long k) {
+                    const std::size_t i = particle(k);
+                    RayleighSystem b{medium.gas, 0.0, rho_[i] / (1.0 - K_[i]), {}};
+                    b.far.p_inf = p_[i];
+                    return b;
+                  },
+                  m, t, t + dt, arrays, s_.tolerances, s_.control, s_.threads)
+            : ode::integrate_batch(
+                  s_.method, [&](long k) { return medium.at_density(rho_[particle(k)]); }, m, t,
+                  t + dt, arrays, s_.tolerances, s_.control, s_.threads);
     stats_ += r.stats;
     if (!r.ok()) {
       const ode::Failure& f = r.failures.front();

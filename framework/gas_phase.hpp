@@ -34,6 +34,7 @@ struct GasPhaseSettings {
   double p_ambient = 101325.0;
   double K_switch = 0.2;  ///< stage 1 -> 2
   double Rdot0 = 0.0;     ///< initial bubble wall velocity, m/s
+  bool frozen_pressure = false;  ///< the bubble step holds p instead of rho (counter-example)
   VoidPressure p_void = VoidPressure::gas;
   bool hyperbolic = false;   ///< the stage-3 law: linear (the seed) or hyperbolic
   double rate_window = 1e-6; ///< time constant of the K-rate filter of stage 2, s

@@ -138,6 +138,11 @@ ModuleKeys bubble_keys() {
                             "initial bubble wall velocity (the bubbles start at R0 in pressure "
                             "equilibrium; a velocity sets them ringing)")
                   .fallback(0.0));
+  k.push_back(KeySpec::string(t, "coupling", {"frozen_density", "frozen_pressure"},
+                              "what the bubble step holds fixed: the mixture density (the closed "
+                              "IKW system, stable) or the medium's pressure (a looser coupling, "
+                              "kept to show why not)")
+                  .fallback(std::string("frozen_density")));
   k.push_back(KeySpec::real(t, "K_switch", "", "K at which stage 1 (bubbles) gives way to stage 2")
                   .above(0)
                   .below(1)

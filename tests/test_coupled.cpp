@@ -195,3 +195,47 @@ TEST_CASE("splitting order: Lie first and Strang second", "[coupled][order]") {
     }
   }
 }
+
+TEST_CASE("holding rho in the bubble step is stable where holding p is not", "[coupled][coupling]") {
+  // The counter-example of docs/gas-concentration.md: at 400 particles the hydrodynamic step
+  // (about 3e-8 s) is a fair fraction of the period of the bubbles' coupling to the liquid's
+  // compression (omega^2 = omega0^2 + 3 K c_l^2 / R^2, model.md §2). With rho frozen that
+  // coupling is inside the bubble's own ODE, integrated to its tolerance; with p frozen it is
+  // left to the splitting, explicitly, and the energy grows without bound.
+  auto total_energy = [](const ParticleSimulation& s) {
+    double e = 0.0;
+    for (const auto& [k, v] : s.sums())
+      if (k.rfind("E_", 0) == 0) e += v;
+    return e;
+  };
+  for (const std::string coupling : {"frozen_density", "frozen_pressure"}) {
+    ParticleSimulation sim(test::scene_from(seed_scene(length / 400, 6e-5),
+                                            {"bubble.coupling=" + coupling, "dt_out=1e-6"}));
+    const double e0 = total_energy(sim);
+    double e_max = e0;
+    struct Watch : Observer {
+      const ParticleSimulation& sim;
+      double& e_max;
+      decltype(total_energy)& energy;
+      Watch(const ParticleSimulation& s, double& e, decltype(total_energy)& f)
+          : sim(s), e_max(e), energy(f) {}
+      void series(double) override { e_max = std::max(e_max, energy(sim)); }
+    } watch(sim, e_max, total_energy);
+    bool failed = false;
+    try {
+      sim.run_quiet(-1, &watch);
+    } catch (const RunFailure& f) {
+      failed = true;
+      std::cout << fmt::format("{}: {}\n", coupling, f.what());
+    }
+    std::cout << fmt::format("{} at 400 particles: largest energy {:.4g} x the initial\n", coupling,
+                             e_max / e0);
+    INFO(coupling);
+    if (coupling == "frozen_density") {
+      CHECK_FALSE(failed);
+      CHECK(e_max <= e0 * 1.005);
+    } else {
+      CHECK(e_max > 1.5 * e0);
+    }
+  }
+}
