@@ -1,0 +1,201 @@
+// The decisions of the three-stage scheme (docs/gas-concentration.md), each checked on one
+// particle driven through its stages with a stand-in for the hydrodynamics that sets the
+// density, its rate and the neighbour count. Outside references: model (1) (K = 1 - rho/rho0,
+// seed §2), the polytropic gas law for p_void, and the stage-3 laws written in closed form.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <iostream>
+#include <sstream>
+
+#include "framework/gas_phase.hpp"
+#include "support.hpp"
+
+using namespace bubbly;
+
+namespace {
+
+/// The hydrodynamics as the gas phase sees it: density, its rate, neighbours.
+class ScriptedHydro final : public SphOperator {
+ public:
+  explicit ScriptedHydro(std::size_t n) : n_(n), rate_(n, 0.0), neighbours_(n, 2) {}
+  std::string name() const override { return "scripted"; }
+  std::vector<FieldUse> fields() const override {
+    return {{{"rho", "kg/m^3", 1, true, ""}, Access::write}, {{"m", "kg", 1, true, ""}, Access::write}};
+  }
+  void bind(ParticleStore& s) override {
+    rho = s.data("rho");
+    m = s.data("m");
+  }
+  void advance(double, double) override {}
+  std::size_t particle_count() const override { return n_; }
+  double smoothing_length() const override { return 1e-4; }
+  double wall_impulse() const override { return 0.0; }
+  double lattice_gradient_moment() const override { return 1.0; }
+  void summation_density(double* out) const override { std::copy(rho, rho + n_, out); }
+  void interpolate(const double* f, double* out) const override { std::copy(f, f + n_, out); }
+  const int* neighbour_counts() const override { return neighbours_.data(); }
+  const double* density_rate() const override { return rate_.data(); }
+
+  double* rho = nullptr;
+  double* m = nullptr;
+  std::size_t n_;
+  std::vector<double> rate_;
+  std::vector<int> neighbours_;
+};
+
+struct OneParticle {
+  explicit OneParticle(const std::string& law = "linear") {
+    const Scene scene = test::scene_from(R"(
+kind = "sph"
+t_end = 1e-3
+[sph]
+length = 0.05
+spacing = 5e-5
+p_initial = 1.519875e7
+[eos]
+closure = "three_stage"
+)",
+                                         {"bubble.stage3_law=" + law});
+    settings = GasPhaseSettings::from_scene(scene);
+    closure = std::make_unique<ThreeStageClosure>(settings);
+    gas = std::make_unique<GasPhaseOperator>(settings, *closure, hydro);
+    store.declare(hydro.name(), hydro.fields());
+    store.declare(closure->name(), closure->fields());
+    store.declare(gas->name(), gas->fields());
+    store.allocate(1, "test");
+    hydro.bind(store);
+    closure->bind(store);
+    gas->bind(store);
+    gas->initialise(0.0);
+    hydro.rho[0] = ikw_initial_density(settings.ikw);
+    hydro.m[0] = hydro.rho[0] * 5e-5;
+  }
+  double field(const char* f) const { return store.data(f)[0]; }
+  void set(const char* f, double v) { store.data(f)[0] = v; }
+  /// One step of dt in stage 2: K follows `rate` (model (1): rho = rho0 (1 - K)).
+  void foam_step(double& t, double dt, double rate) {
+    const double rho0 = settings.ikw.liquid.rho0;
+    const double K = 1.0 - hydro.rho[0] / rho0 + rate * dt;
+    hydro.rho[0] = rho0 * (1.0 - K);
+    hydro.rate_[0] = -rho0 * rate;
+    gas->advance(t, dt);
+    t += dt;
+    gas->finish_step(t);
+  }
+
+  ScriptedHydro hydro{1};
+  GasPhaseSettings settings;
+  std::unique_ptr<ThreeStageClosure> closure;
+  std::unique_ptr<GasPhaseOperator> gas;
+  ParticleStore store;
+};
+
+std::vector<std::string> split(const std::string& row) {
+  std::vector<std::string> out;
+  std::stringstream s(row);
+  for (std::string cell; std::getline(s, cell, ',');) out.push_back(cell);
+  return out;
+}
+
+/// The rate stage 3 freezes when the particle separates at t_sep after a K rate that decays
+/// as its neighbours recede, rate(t) = r0 exp(-t / T), stepped with dt.
+double frozen_rate(double dt) {
+  OneParticle p;
+  p.set("stage", stage_foam);
+  const double rho0 = p.settings.ikw.liquid.rho0;
+  p.hydro.rho[0] = rho0 * (1.0 - 0.25);
+  const double r0 = 2e4, T = 2e-6, t_sep = 5e-6;
+  double t = 0.0;
+  while (t < t_sep - 0.5 * dt) p.foam_step(t, dt, r0 * std::exp(-t / T));
+  p.hydro.neighbours_[0] = 0;
+  p.foam_step(t, dt, r0 * std::exp(-t / T));
+  REQUIRE(p.field("stage") == stage_lone);
+  return p.field("Kdot");
+}
+
+}  // namespace
+
+TEST_CASE("stage 1 to 2 at K_switch: K nearly continuous, the pressure jump recorded",
+          "[stages]") {
+  OneParticle p;
+  // Grow the bubble until K(R) passes K_switch (0.2) in a liquid in slight tension (rho_l a
+  // little below rho0, as where the seed scene's particles switch).
+  p.hydro.rho[0] = 0.7999 * 1000.0;
+  const IkwParticleSystem sys = p.closure->medium().at_density(p.hydro.rho[0]);
+  const double R_switch = std::cbrt(0.2001 / sys.k_coef);
+  p.set("R", R_switch);
+  p.gas->finish_step(1e-6);
+  REQUIRE(p.field("stage") == stage_foam);
+  const EventTable* e = p.gas->events();
+  REQUIRE(e->rows.size() == 1);
+  const auto row = split(e->rows[0]);
+  const double K_before = std::stod(row[4]), K_after = std::stod(row[5]);
+  const double p_after = std::stod(row[7]);
+  // model (1) takes the liquid at rho0: the jump in K is the liquid's own strain,
+  // (1 - K) (rho_l - rho0) / rho0 (here 1e-4; the seed scene's switches measure 4e-5).
+  CHECK(K_before == Approx(0.2001).epsilon(1e-9));
+  CHECK(K_after == Approx(1.0 - p.hydro.rho[0] / 1000.0).epsilon(1e-9));
+  const double rho_l = p.hydro.rho[0] / (1.0 - K_before);
+  CHECK(K_after - K_before == Approx((1.0 - K_before) * (rho_l - 1000.0) / 1000.0).epsilon(1e-6));
+  CHECK(std::abs(K_after - K_before) < 1e-3);
+  // p_void = the particle's gas, polytropic from its initial state: p_g0 (K0 rho / (rho1 K))^gamma.
+  const double rho1 = ikw_initial_density(p.settings.ikw);
+  CHECK(p_after == Approx(p.settings.ikw.p1 * std::pow(1e-4 * p.hydro.rho[0] / (rho1 * K_after), 1.4))
+                       .epsilon(1e-9));
+  // and that is the gas pressure the bubble had at the switch (the same gas, the same law), to
+  // gamma times the relative jump of K
+  CHECK(p_after == Approx(sys.gas_pressure(R_switch)).epsilon(2e-3));
+}
+
+TEST_CASE("stage 2 to 3 when the last neighbour leaves; the rate does not depend on the step",
+          "[stages]") {
+  const double coarse = frozen_rate(2e-8), fine = frozen_rate(1e-8);
+  std::cout << fmt::format("frozen stage-3 rate: {:.6e} 1/s at dt = 2e-8 s, {:.6e} at 1e-8 s\n",
+                           coarse, fine);
+  CHECK(coarse == Approx(fine).epsilon(0.05));
+  CHECK(coarse > 0.0);
+}
+
+TEST_CASE("stage 3 follows its law as written, and returns to 2 when neighbours come back",
+          "[stages]") {
+  for (const std::string law : {"linear", "hyperbolic"}) {
+    OneParticle p(law);
+    p.set("stage", stage_foam);
+    p.hydro.rho[0] = 1000.0 * (1.0 - 0.3);
+    p.set("Kdot", 1e4);
+    p.hydro.rate_[0] = -1000.0 * 1e4;  // the filter sees the same rate: Kdot stays 1e4
+    double t = 1e-5;
+    p.gas->finish_step(t);  // neighbours present: stays in stage 2
+    REQUIRE(p.field("stage") == stage_foam);
+    REQUIRE(p.field("Kdot") == Approx(1e4));
+    p.hydro.neighbours_[0] = 0;
+    p.gas->finish_step(t);
+    REQUIRE(p.field("stage") == stage_lone);
+    const double K3 = p.field("K"), rate = p.field("Kdot");
+    CHECK(K3 == Approx(0.3));
+    INFO(law);
+    // Steps of uneven length: the law is evaluated from t3, not integrated.
+    for (double dt : {1e-7, 3e-6, 2e-5, 5e-5}) {
+      p.gas->advance(t, dt);
+      t += dt;
+      p.gas->finish_step(t);
+      const double s = t - 1e-5;
+      const double expected = law == "linear" ? std::min(K3 + rate * s, p.settings.k_cap)
+                                              : 1.0 - (1.0 - K3) / (1.0 + rate * s / (1.0 - K3));
+      CHECK(p.field("K") == Approx(expected).epsilon(1e-13));
+      CHECK(p.field("K") < 1.0);
+    }
+    // The linear law has reached 1 by now (K3 + rate s = 0.3 + 0.74) and is held just below;
+    // the hyperbolic one approaches 1 without reaching it.
+    if (law == "linear") {
+      CHECK(p.field("K") == p.settings.k_cap);
+    } else {
+      CHECK(p.field("K") < 0.7);
+    }
+    // A neighbour comes back: model (1) again, from the particle's density.
+    p.hydro.neighbours_[0] = 1;
+    p.gas->finish_step(t);
+    CHECK(p.field("stage") == stage_foam);
+    CHECK(p.field("K") == Approx(0.3));
+  }
+}
