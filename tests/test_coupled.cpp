@@ -239,3 +239,23 @@ TEST_CASE("holding rho in the bubble step is stable where holding p is not", "[c
     }
   }
 }
+
+TEST_CASE("coupled energy budget never grows", "[coupled][energy]") {
+  // verification.md: kinetic + liquid elastic + gas + bubble kinetic energy, less the work of
+  // the ambient pressure, can only be dissipated (by the artificial viscosity). 60 us covers
+  // the release, the reflection at the wall (33 us) and the first switches to stage 2.
+  ParticleSimulation sim(test::scene_from(seed_scene(length / 1000, 6e-5), {"dt_out=1e-6"}));
+  test::SumsRecorder rec(sim);
+  sim.run_quiet(-1, &rec);
+  std::vector<double> e;
+  for (std::size_t k = 0; k < rec.rows.size(); ++k)
+    e.push_back(rec.value(k, "E_kinetic") + rec.value(k, "E_liquid") + rec.value(k, "E_gas") +
+                rec.value(k, "E_bubble_kinetic"));
+  double worst = 0.0;
+  for (std::size_t k = 1; k < e.size(); ++k) worst = std::max(worst, (e[k] - e[k - 1]) / e[0]);
+  std::cout << fmt::format("coupled energy {:.6e} -> {:.6e} J/m^2 over 60 us; largest rise "
+                           "between rows {:.2e} of E0\n",
+                           e.front(), e.back(), worst);
+  CHECK(e.back() < e.front());
+  CHECK(worst < 1e-6);  // the time-truncation level of docs/sph-formulation.md
+}
