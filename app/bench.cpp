@@ -54,8 +54,8 @@ void liquid_step(benchmark::State& state) {
 
 }  // namespace
 
-int run_bench(const std::string& suite, std::vector<std::string> passthrough,
-              [[maybe_unused]] const Log& log) {
+int run_bench(const std::string& suite, [[maybe_unused]] long systems,
+              std::vector<std::string> passthrough, [[maybe_unused]] const Log& log) {
   if (suite == "sph") {
     for (long n : {1000L, 10000L, 100000L, 1000000L})
       for (long t : {1L, 2L})
@@ -66,7 +66,7 @@ int run_bench(const std::string& suite, std::vector<std::string> passthrough,
             ->UseRealTime();
   } else if (suite == "ode") {
 #ifdef BUBBLY_HAVE_ODE_BENCH
-    register_ode_benchmarks(100000);
+    register_ode_benchmarks(systems);
 #else
     log.error("this build has no ODE benchmarks");
     return 1;

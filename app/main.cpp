@@ -13,7 +13,8 @@
 #include "framework/registry.hpp"
 
 namespace bubbly {
-int run_bench(const std::string& suite, std::vector<std::string> passthrough, const Log& log);
+int run_bench(const std::string& suite, long systems, std::vector<std::string> passthrough,
+              const Log& log);
 }
 
 namespace {
@@ -60,6 +61,9 @@ int main(int argc, char** argv) {
   std::vector<std::string> passthrough;
   bench->add_option("SUITE", suite, "what to measure: sph, ode")
       ->check(CLI::IsMember({"sph", "ode"}));
+  long systems = 100000;
+  bench->add_option("--systems", systems, "ode: systems per batch (default 1e5)")
+      ->check(CLI::PositiveNumber);
   bench->allow_extras();
 
   try {
@@ -75,7 +79,7 @@ int main(int argc, char** argv) {
       std::cout << bubbly::builtin_registry().keys_markdown();
       return bubbly::exit_ok;
     }
-    if (*bench) return bubbly::run_bench(suite, bench->remaining(), bubbly::Log());
+    if (*bench) return bubbly::run_bench(suite, systems, bench->remaining(), bubbly::Log());
   } catch (const bubbly::SceneError& e) {
     fmt::print(stderr, "error: {}\n", e.what());
     return bubbly::exit_bad_scene;
