@@ -44,7 +44,8 @@ ModuleKeys integrator_module_keys() {
                   .at_least(0)
                   .fallback(0.0));
   k.push_back(KeySpec::integer(t, "max_steps",
-                               "step attempts per bubble between two output times before it is "
+                               "step attempts per bubble and integrator call (an output interval "
+                               "of a bubble scene, a bubble substep of an SPH scene) before it is "
                                "flagged failed")
                   .at_least(1)
                   .fallback(500000L));
