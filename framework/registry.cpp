@@ -73,6 +73,11 @@ ModuleKeys sph_keys() {
   k.push_back(KeySpec::string(t, "splitting", {"lie", "strang"},
                               "how the operators (bubbles, hydrodynamics) are composed in a step")
                   .fallback(std::string("strang")));
+  k.push_back(KeySpec::string(t, "surface_pressure", {"outer", "gauge"},
+                              "where the ambient pressure acts: on the outer free boundary only "
+                              "(gaps that open inside the layer are voids), or on every free "
+                              "surface (gauge pressure p - p_ambient throughout)")
+                  .fallback(std::string("outer")));
   k.push_back(KeySpec::string(t, "left_boundary", {"wall", "free"},
                               "boundary at x = 0: rigid wall (mirror particles) or free")
                   .fallback(std::string("wall")));

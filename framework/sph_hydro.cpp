@@ -24,6 +24,7 @@ SphSettings SphSettings::from_scene(const Scene& scene) {
   s.time_integrator = scene.string("sph.time_integrator");
   s.kernel_correction = scene.string("sph.kernel_correction");
   s.left_boundary = scene.string("sph.left_boundary");
+  s.surface_pressure = scene.string("sph.surface_pressure");
   s.cfl = scene.real("sph.cfl");
   s.alpha = scene.real("sph.alpha");
   s.beta = scene.real("sph.beta");
@@ -62,6 +63,7 @@ class SphHydro final : public SphOperator {
     summation_ = s.density == "summation";
     verlet_ = s.time_integrator == "verlet";
     wall_ = s.left_boundary == "wall";
+    outer_only_ = s.surface_pressure == "outer";
   }
 
   std::string name() const override { return "sph"; }
@@ -86,6 +88,7 @@ class SphHydro final : public SphOperator {
     drho_.assign(n_, 0.0);
     neighbours_.assign(n_, 0);
     pr2_.assign(n_, 0.0);
+    inv_rho2_.assign(n_, 0.0);
     x0_.assign(n_ * D, 0.0);
     v0_.assign(n_ * D, 0.0);
     rho0_.assign(n_, 0.0);
@@ -94,6 +97,7 @@ class SphHydro final : public SphOperator {
   std::size_t particle_count() const override { return n_; }
   double smoothing_length() const override { return h_; }
   double wall_impulse() const override { return impulse_; }
+  double ambient_impulse() const override { return ambient_impulse_; }
   double lattice_gradient_moment() const override { return m1_; }
 
   void initialise(double /*t0*/) override {
@@ -109,7 +113,7 @@ class SphHydro final : public SphOperator {
     update_pressure();
     cmax_ = 0.0;
     for (std::size_t i = 0; i < n_; ++i) cmax_ = std::max(cmax_, c_[i]);
-    impulse_ = 0.0;
+    impulse_ = ambient_impulse_ = ambient_work_ = 0.0;
     have_rates_ = false;
     stale_ = false;
   }
@@ -147,6 +151,9 @@ class SphHydro final : public SphOperator {
   }
 
   void sums(Sums& out) const override {
+    // With the ambient on the outer boundary only, its work is accounted where it is done
+    // (W_ambient); with gauge pressure it is in the elastic energy, relative to p_ambient.
+    const double energy_reference = outer_only_ ? 0.0 : s_.p_ambient;
     double mass = 0, mom = 0, kin = 0, elastic = 0;
     for (std::size_t i = 0; i < n_; ++i) {
       double v2 = 0;
@@ -154,11 +161,13 @@ class SphHydro final : public SphOperator {
       mass += m_[i];
       mom += m_[i] * v_[i];
       kin += 0.5 * m_[i] * v2;
-      elastic += m_[i] * closure_.specific_energy(i, s_.p_ambient);
+      elastic += m_[i] * closure_.specific_energy(i, energy_reference);
     }
     out.emplace_back("mass", mass);
     out.emplace_back("momentum", mom);
     out.emplace_back("wall_impulse", impulse_);
+    out.emplace_back("ambient_impulse", ambient_impulse_);
+    out.emplace_back("W_ambient", ambient_work_);
     out.emplace_back("E_kinetic", kin);
     out.emplace_back("E_liquid", elastic);
   }
@@ -219,11 +228,15 @@ class SphHydro final : public SphOperator {
   void prepare_momentum(const CellList<D>& cells) {
     if (summation_) summation_into(cells, rho_);
     update_pressure();
-    const double pa = s_.p_ambient;
+    // The pressure the pair force is written in: gauge (p - p_a, so that every free surface
+    // feels p_a) or absolute (a surface feels nothing, and p_a is applied to the outer one).
+    const double reference = outer_only_ ? 0.0 : s_.p_ambient;
     double cmax = 0.0;
 #pragma omp parallel for num_threads(s_.threads) schedule(static) reduction(max : cmax)
     for (std::size_t i = 0; i < n_; ++i) {
-      pr2_[i] = (p_[i] - pa) / (rho_[i] * rho_[i]);
+      const double inv_rho2 = 1.0 / (rho_[i] * rho_[i]);
+      pr2_[i] = (p_[i] - reference) * inv_rho2;
+      inv_rho2_[i] = inv_rho2;
       cmax = std::max(cmax, c_[i]);
     }
     cmax_ = cmax;
@@ -259,6 +272,8 @@ class SphHydro final : public SphOperator {
     prepare_momentum(cells);
     sweep<true, true>(cells);
     impulse_ += dt * wall_force_;
+    ambient_impulse_ += dt * ambient_force_;
+    ambient_work_ += dt * ambient_power_;
     bool invalid = false;
 #pragma omp parallel for num_threads(s_.threads) schedule(static) reduction(|| : invalid)
     for (std::size_t i = 0; i < n_; ++i) {
@@ -299,6 +314,8 @@ class SphHydro final : public SphOperator {
     prepare_momentum(cells);
     sweep<true, false>(cells);
     impulse_ += dt * wall_force_;
+    ambient_impulse_ += dt * ambient_force_;
+    ambient_work_ += dt * ambient_power_;
 #pragma omp parallel for num_threads(s_.threads) schedule(static)
     for (std::size_t i = 0; i < n_; ++i)
       for (int k = 0; k < D; ++k) {
@@ -323,17 +340,9 @@ class SphHydro final : public SphOperator {
 
   // --- neighbour sweeps --------------------------------------------------------------------
   /// Adds the pair (i, j) to particle i's rates. `dx` = x_i - x_j.
-  /// What a pair needs of particle i, read once per particle rather than once per pair.
-  struct Self {
-    double rho, pr2, c;
-  };
-
-  template <bool Momentum, bool Continuity>
-  inline void interact(const Self& si, const double* dx, const double* dv, double r2, double mj,
-                       double rhoj, double pr2j, double cj, double* a, double& drho) const {
-    // grad_i W_ij, with the kernel's normalisation and the lattice correction folded into one
-    // constant. In 1D it needs neither the square root nor a division: dx/r is a sign.
-    double grad[D];
+  /// grad_i W_ij, with the kernel's normalisation and the lattice correction folded into one
+  /// constant. In 1D it needs neither the square root nor a division: dx/r is a sign.
+  inline void kernel_gradient(const double* dx, double r2, double* grad) const {
     if constexpr (D == 1) {
       const double r = std::abs(dx[0]);
       grad[0] = grad_const_ * Kernel::shape_derivative(r * inv_h_) * std::copysign(1.0, dx[0]);
@@ -342,6 +351,18 @@ class SphHydro final : public SphOperator {
       const double f = grad_const_ * Kernel::shape_derivative(r * inv_h_) / r;
       for (int k = 0; k < D; ++k) grad[k] = f * dx[k];
     }
+  }
+
+  /// What a pair needs of particle i, read once per particle rather than once per pair.
+  struct Self {
+    double rho, pr2, c;
+  };
+
+  template <bool Momentum, bool Continuity>
+  inline void interact(const Self& si, const double* dx, const double* dv, double r2, double mj,
+                       double rhoj, double pr2j, double cj, double* a, double& drho) const {
+    double grad[D];
+    kernel_gradient(dx, r2, grad);
     if constexpr (Continuity) {
       double v_dot_grad = 0.0;
       for (int k = 0; k < D; ++k) v_dot_grad += dv[k] * grad[k];
@@ -397,6 +418,50 @@ class SphHydro final : public SphOperator {
       if constexpr (Continuity) drho_out[i] = drho;
     }
     if (wall_) wall_sweep<Momentum, Continuity>(cells);
+    if constexpr (Momentum)
+      if (outer_only_) outer_surface_sweep(cells);
+  }
+
+  /// The ambient pressure on the outer free boundary only: the term a gauge pressure p_a
+  /// would add, p_a sum_j m_j (1/rho_i^2 + 1/rho_j^2) grad_i W_ij, which is non-zero only where
+  /// a particle's neighbourhood is one-sided, applied to the particles within the kernel's
+  /// reach of the outermost one. Gaps that open inside the layer (sealed voids in 1D) then
+  /// hold no ambient pressure. Its sum is the ambient's force on the layer.
+  void outer_surface_sweep(const CellList<D>& cells) {
+    const std::size_t n = n_;
+    double x_hi = x_[0], x_lo = x_[0];
+    for (std::size_t i = 1; i < n; ++i) {
+      x_hi = std::max(x_hi, x_[i]);
+      x_lo = std::min(x_lo, x_[i]);
+    }
+    const double r2max = radius_ * radius_;
+    const double pa = s_.p_ambient;
+    double force = 0.0, power = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      // The outer boundaries: the free end, and the other end when there is no wall.
+      const bool outer = x_[i] >= x_hi - radius_ || (!wall_ && x_[i] <= x_lo + radius_);
+      if (!outer) continue;
+      double a[D] = {};
+      cells.for_each_candidate(x_, i, [&](std::size_t j) {
+        double dx[D], r2 = 0.0;
+        for (int k = 0; k < D; ++k) {
+          dx[k] = x_[k * n + i] - x_[k * n + j];
+          r2 += dx[k] * dx[k];
+        }
+        if (r2 >= r2max || j == i) return;
+        double grad[D];
+        kernel_gradient(dx, r2, grad);
+        const double s = pa * m_[j] * (inv_rho2_[i] + inv_rho2_[j]);
+        for (int k = 0; k < D; ++k) a[k] += s * grad[k];
+      });
+      for (int k = 0; k < D; ++k) {
+        acc_[k * n + i] += a[k];
+        power += m_[i] * a[k] * v_[k * n + i];
+      }
+      force += m_[i] * a[0];
+    }
+    ambient_force_ = force;
+    ambient_power_ = power;
   }
 
   /// Mirror particles: the image of every particle within the support of the wall x0 = 0,
@@ -488,10 +553,12 @@ class SphHydro final : public SphOperator {
   bool summation_ = false, verlet_ = false, wall_ = true, have_rates_ = false;
   bool stale_ = false, invalid_ = false;
   double cmax_ = 0.0;
-  double impulse_ = 0.0, wall_force_ = 0.0;
+  double impulse_ = 0.0, wall_force_ = 0.0, ambient_impulse_ = 0.0, ambient_force_ = 0.0;
+  double ambient_work_ = 0.0, ambient_power_ = 0.0;
+  bool outer_only_ = false;
   double *x_ = nullptr, *v_ = nullptr, *m_ = nullptr, *rho_ = nullptr, *p_ = nullptr,
          *c_ = nullptr;
-  std::vector<double> acc_, drho_, pr2_, x0_, v0_, rho0_;
+  std::vector<double> acc_, drho_, pr2_, inv_rho2_, x0_, v0_, rho0_;
   std::vector<int> neighbours_;
   std::vector<std::size_t> near_;
   CellList<D> cells_;  ///< rebuilt every sweep, its storage kept

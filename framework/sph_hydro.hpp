@@ -22,6 +22,7 @@ struct SphSettings {
   std::string time_integrator = "predictor_corrector";  ///< or "verlet"
   std::string kernel_correction = "lattice";            ///< or "none"
   std::string left_boundary = "wall";                   ///< or "free"
+  std::string surface_pressure = "outer";               ///< or "gauge"
   double cfl = 0.3;
   double alpha = 1.0, beta = 2.0;  ///< Monaghan artificial viscosity
   double p_initial = 1.519875e7;   ///< Pa
@@ -38,6 +39,9 @@ class SphOperator : public Operator {
   virtual double smoothing_length() const = 0;
   /// Total impulse per unit area the wall has applied since t0 (N s / m^2 in 1D).
   virtual double wall_impulse() const = 0;
+  /// Total impulse per unit area the ambient pressure has applied on the outer free boundary
+  /// since t0 (zero with gauge pressure, where the wall's impulse is net of it).
+  virtual double ambient_impulse() const = 0;
   /// The lattice first moment M1 of the kernel gradient (model.md §7), before correction.
   virtual double lattice_gradient_moment() const = 0;
   /// Recomputes summation density into `out` (the neighbour-count view of the particles,

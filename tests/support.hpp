@@ -33,6 +33,21 @@ closure = "tait"
                      t_end, spacing, extra);
 }
 
+/// The named global sum, NaN if absent.
+inline double sum_of(const Sums& sums, const std::string& name) {
+  for (const auto& [k, v] : sums)
+    if (k == name) return v;
+  return 0.0 / 0.0;
+}
+
+/// Kinetic + internal energy of every module, less the work the ambient pressure did.
+inline double total_energy(const Sums& sums) {
+  double e = 0.0;
+  for (const auto& [k, v] : sums)
+    if (k.rfind("E_", 0) == 0) e += v;
+  return e - sum_of(sums, "W_ambient");
+}
+
 /// Records the global sums at every series time.
 struct SumsRecorder : Observer {
   explicit SumsRecorder(const ParticleSimulation& s) : sim(s) {}
@@ -40,11 +55,8 @@ struct SumsRecorder : Observer {
     times.push_back(t);
     rows.push_back(sim.sums());
   }
-  double value(std::size_t row, const std::string& name) const {
-    for (const auto& [k, v] : rows[row])
-      if (k == name) return v;
-    return 0.0 / 0.0;
-  }
+  double value(std::size_t row, const std::string& name) const { return sum_of(rows[row], name); }
+  double energy(std::size_t row) const { return total_energy(rows[row]); }
   const ParticleSimulation& sim;
   std::vector<double> times;
   std::vector<Sums> rows;

@@ -22,11 +22,10 @@ TEST_CASE("momentum changes by the wall's impulse, to round-off", "[sph][momentu
     ParticleSimulation sim(scene);
     sim.run_quiet();
     const Sums s = sim.sums();
-    const double momentum = s[1].second, impulse = s[2].second;
+    const double momentum = test::sum_of(s, "momentum");
+    const double impulse = test::sum_of(s, "wall_impulse") + test::sum_of(s, "ambient_impulse");
     INFO(integrator);
-    REQUIRE(s[1].first == "momentum");
-    REQUIRE(s[2].first == "wall_impulse");
-    CHECK(std::abs(momentum - impulse) <= 1e-11 * std::abs(impulse));
+    CHECK(std::abs(momentum - impulse) <= 1e-11 * std::abs(test::sum_of(s, "wall_impulse")));
   }
 }
 
@@ -37,7 +36,7 @@ TEST_CASE("the wall's impulse is the physical one before the wave arrives", "[sp
                                             {"sph.kernel_correction=" + correction}));
     sim.run_quiet();
     const Sums s = sim.sums();
-    return s[1].second / s[0].second;  // mass-mean velocity
+    return test::sum_of(s, "momentum") / test::sum_of(s, "mass");  // mass-mean velocity
   };
   const double mass = tait_density(Tait::from(TaitParams{}), p1) * 0.05;
   const double exact = (p1 - pa) * t / mass;
@@ -61,8 +60,7 @@ std::vector<double> energy_series(const std::vector<std::string>& sets, double t
   test::SumsRecorder rec(sim);
   sim.run_quiet(-1, &rec);
   std::vector<double> e;
-  for (std::size_t k = 0; k < rec.rows.size(); ++k)
-    e.push_back(rec.value(k, "E_kinetic") + rec.value(k, "E_liquid"));
+  for (std::size_t k = 0; k < rec.rows.size(); ++k) e.push_back(rec.energy(k));
   if (times) *times = rec.times;
   return e;
 }
@@ -116,8 +114,8 @@ TEST_CASE("a layer free on both sides conserves momentum exactly", "[sph][moment
       test::scene_from(test::seed_liquid_layer(1e-4, 20e-6), {"sph.left_boundary=free"}));
   sim.run_quiet();
   const Sums s = sim.sums();
-  CHECK(s[2].second == 0.0);
+  CHECK(test::sum_of(s, "wall_impulse") == 0.0);
   // Both ends fly apart symmetrically: the total momentum stays zero to round-off of the
   // per-particle momenta (m v ~ 0.05 kg/m^2 * 10 m/s).
-  CHECK(std::abs(s[1].second) < 1e-11 * 0.05 * 10 * 500);
+  CHECK(std::abs(test::sum_of(s, "momentum")) < 1e-11 * 0.05 * 10 * 500);
 }

@@ -102,7 +102,8 @@ TEST_CASE("coupled layer: the wall's impulse and the decompression front at 10 u
                            exact);
   CHECK(exact == Approx(3.00).margin(0.005));
   CHECK(mass_mean == Approx(exact).epsilon(0.01));
-  CHECK(std::abs(sum("momentum") - sum("wall_impulse")) <= 1e-11 * sum("wall_impulse"));
+  CHECK(std::abs(sum("momentum") - sum("wall_impulse") - sum("ambient_impulse")) <=
+        1e-11 * sum("wall_impulse"));
   // The front: the farthest point from the free boundary where p has fallen by 5% of the jump.
   const double* p = sim.store().data("p");
   const double* x = sim.store().data("x");
@@ -202,12 +203,7 @@ TEST_CASE("holding rho in the bubble step is stable where holding p is not", "[c
   // compression (omega^2 = omega0^2 + 3 K c_l^2 / R^2, model.md §2). With rho frozen that
   // coupling is inside the bubble's own ODE, integrated to its tolerance; with p frozen it is
   // left to the splitting, explicitly, and the energy grows without bound.
-  auto total_energy = [](const ParticleSimulation& s) {
-    double e = 0.0;
-    for (const auto& [k, v] : s.sums())
-      if (k.rfind("E_", 0) == 0) e += v;
-    return e;
-  };
+  auto total_energy = [](const ParticleSimulation& s) { return test::total_energy(s.sums()); };
   for (const std::string coupling : {"frozen_density", "frozen_pressure"}) {
     ParticleSimulation sim(test::scene_from(seed_scene(length / 400, 6e-5),
                                             {"bubble.coupling=" + coupling, "dt_out=1e-6"}));
@@ -248,9 +244,7 @@ TEST_CASE("coupled energy budget never grows", "[coupled][energy]") {
   test::SumsRecorder rec(sim);
   sim.run_quiet(-1, &rec);
   std::vector<double> e;
-  for (std::size_t k = 0; k < rec.rows.size(); ++k)
-    e.push_back(rec.value(k, "E_kinetic") + rec.value(k, "E_liquid") + rec.value(k, "E_gas") +
-                rec.value(k, "E_bubble_kinetic"));
+  for (std::size_t k = 0; k < rec.rows.size(); ++k) e.push_back(rec.energy(k));
   double worst = 0.0;
   for (std::size_t k = 1; k < e.size(); ++k) worst = std::max(worst, (e[k] - e[k - 1]) / e[0]);
   std::cout << fmt::format("coupled energy {:.6e} -> {:.6e} J/m^2 over 60 us; largest rise "

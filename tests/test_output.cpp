@@ -96,7 +96,7 @@ TEST_CASE("a run writes the output folder of the contract", "[output]") {
   std::ifstream probes(dir / "probes.csv");
   std::string header;
   std::getline(probes, header);
-  CHECK(header.rfind("t,mass,momentum,wall_impulse,E_kinetic,E_liquid", 0) == 0);
+  CHECK(header.rfind("t,mass,momentum,wall_impulse,ambient_impulse,W_ambient,E_kinetic,E_liquid", 0) == 0);
   CHECK(header.find(",p_99") != std::string::npos);
   CHECK(header.find(",v_50") != std::string::npos);  // position 0.005 m -> particle 50
   int rows = 0;

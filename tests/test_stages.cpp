@@ -30,6 +30,7 @@ class ScriptedHydro final : public SphOperator {
   std::size_t particle_count() const override { return n_; }
   double smoothing_length() const override { return 1e-4; }
   double wall_impulse() const override { return 0.0; }
+  double ambient_impulse() const override { return 0.0; }
   double lattice_gradient_moment() const override { return 1.0; }
   void summation_density(double* out) const override { std::copy(rho, rho + n_, out); }
   void interpolate(const double* f, double* out) const override { std::copy(f, f + n_, out); }
