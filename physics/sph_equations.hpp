@@ -6,9 +6,10 @@
 //   viscosity:   Pi_ij = (-alpha c_ij mu_ij + beta mu_ij^2) / rho_ij  when v_ij . r_ij < 0,
 //                mu_ij = h v_ij . r_ij / (r_ij^2 + eps h^2)                                (4.1)
 //
-// P is the gauge pressure p - p_ambient: a free surface then feels the ambient pressure with
-// no boundary particles, and the pair force stays antisymmetric, so the interior conserves
-// momentum exactly and only the wall changes it.
+// P is the pressure relative to a constant reference (framework/sph_hydro.cpp chooses it:
+// absolute, with the ambient pressure applied on the outer boundary, or gauge p - p_ambient).
+// Any constant reference keeps the pair force antisymmetric, so the interior conserves
+// momentum exactly and only the boundaries change it.
 #include "physics/host_device.hpp"
 
 namespace bubbly {
