@@ -15,9 +15,11 @@ inline Scene scene_from(const std::string& text, const std::vector<std::string>&
   return Scene::parse(text, "test.toml", overrides, registry.modules());
 }
 
-/// The seed layer without bubbles (model.md §5): 5 cm of water at 150 atm, wall at x = 0,
-/// released to 1 atm at x = 5 cm.
-inline std::string seed_liquid_layer(double spacing, double t_end, const std::string& extra = "") {
+/// The seed layer (model.md §5): 5 cm of water at 150 atm, wall at x = 0, released to 1 atm at
+/// x = 5 cm; with `closure = "three_stage"` it carries the seed's bubbles (the [bubble] defaults:
+/// K0 = 1e-4, R0 = 5 um, gamma = 1.4) integrated by dopri5 at rtol 1e-6.
+inline std::string seed_layer(double spacing, double t_end, const std::string& closure,
+                              const std::string& extra = "") {
   return fmt::format(R"(
 kind = "sph"
 t_end = {:.17g}
@@ -28,9 +30,17 @@ p_initial = 1.519875e7
 p_ambient = 101325.0
 {}
 [eos]
-closure = "tait"
+closure = "{}"
+{}
 )",
-                     t_end, spacing, extra);
+                     t_end, spacing, extra, closure,
+                     closure == "three_stage" ? "[integrator]\nintegrator = \"dopri5\"\nrtol = 1e-6"
+                                              : "");
+}
+
+/// The seed layer without bubbles (K0 = 0).
+inline std::string seed_liquid_layer(double spacing, double t_end, const std::string& extra = "") {
+  return seed_layer(spacing, t_end, "tait", extra);
 }
 
 /// The named global sum, NaN if absent.

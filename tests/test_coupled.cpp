@@ -14,27 +14,8 @@ namespace {
 
 constexpr double length = 0.05, p1 = 1.519875e7, pa = 101325.0, K0 = 1e-4, gamma_air = 1.4;
 
-std::string seed_scene(double spacing, double t_end, const std::string& extra = "") {
-  return fmt::format(R"(
-kind = "sph"
-t_end = {:.17g}
-[sph]
-length = 0.05
-spacing = {:.17g}
-p_initial = 1.519875e7
-p_ambient = 101325.0
-{}
-[eos]
-closure = "three_stage"
-[bubble]
-K0 = 1e-4
-R0 = 5e-6
-gamma = 1.4
-[integrator]
-integrator = "dopri5"
-rtol = 1e-6
-)",
-                     t_end, spacing, extra);
+std::string seed_scene(double spacing, double t_end) {
+  return test::seed_layer(spacing, t_end, "three_stage");
 }
 
 /// The equilibrium simple-wave velocity behind a release from p1 to pa: u = int dp / (rho c_e)
