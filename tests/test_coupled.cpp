@@ -3,7 +3,10 @@
 // the wall's impulse (p1 - pa) t, and the front position of the acoustic head.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdlib>
+#include <fstream>
 #include <iostream>
+#include <sstream>
 
 #include "physics/tait.hpp"
 #include "support.hpp"
@@ -233,4 +236,53 @@ TEST_CASE("coupled energy budget never grows", "[coupled][energy]") {
                            e.front(), e.back(), worst);
   CHECK(e.back() < e.front());
   CHECK(worst < 1e-6);  // the time-truncation level of docs/sph-formulation.md
+}
+
+TEST_CASE("seed scene at low resolution against its stored answer", "[coupled][regression]") {
+  // Stored once the physical checks above passed (tests/data/regression/README.md). The scene:
+  // the seed layer at L/500 to 50 us (the release, the reflection at the wall, the first
+  // switches to stage 2). Tolerance: 1e-9 relative to each field's largest value, which allows
+  // for a different compiler's rounding but not for a change of the physics or numerics: an
+  // unexplained difference is a bug, not a reason to store a new answer.
+  ParticleSimulation sim(test::scene_from(seed_scene(length / 500, 5e-5)));
+  sim.run_quiet();
+  const std::string path =
+      std::string(BUBBLY_SOURCE_DIR) + "/tests/data/regression/seed_L500_50us.csv";
+  const char* fields[] = {"x", "v", "p", "K", "R", "stage"};
+  const std::size_t n = sim.store().size();
+  if (std::getenv("BUBBLY_WRITE_REFERENCE")) {
+    std::ofstream out(path);
+    out << "particle,x,v,p,K,R,stage\n";
+    for (std::size_t i = 0; i < n; i += 10) {
+      out << i;
+      for (const char* f : fields) out << fmt::format(",{:.17g}", sim.store().data(f)[i]);
+      out << "\n";
+    }
+    WARN("wrote " << path);
+    return;
+  }
+  std::ifstream in(path);
+  REQUIRE(in.good());
+  std::string line;
+  std::getline(in, line);
+  std::vector<double> scale(6, 0.0);
+  for (int f = 0; f < 6; ++f)
+    for (std::size_t i = 0; i < n; ++i)
+      scale[static_cast<std::size_t>(f)] =
+          std::max(scale[static_cast<std::size_t>(f)], std::abs(sim.store().data(fields[f])[i]));
+  int rows = 0;
+  while (std::getline(in, line)) {
+    std::stringstream s(line);
+    std::string cell;
+    std::getline(s, cell, ',');
+    const auto i = static_cast<std::size_t>(std::stol(cell));
+    for (int f = 0; f < 6; ++f) {
+      std::getline(s, cell, ',');
+      const double stored = std::stod(cell), now = sim.store().data(fields[f])[i];
+      INFO("particle " << i << " field " << fields[f]);
+      CHECK(std::abs(now - stored) <= 1e-9 * scale[static_cast<std::size_t>(f)]);
+    }
+    ++rows;
+  }
+  CHECK(rows == 50);
 }
