@@ -175,8 +175,7 @@ class SphHydro final : public SphOperator {
   void summation_density(double* out) const override {
     CellList<D> cells;
     cells.build(x_, n_, radius_);
-    std::vector<double> ones(n_, 1.0);
-    kernel_sum(cells, m_, ones.data(), out);
+    kernel_sum(cells, m_, nullptr, out);
   }
 
   void interpolate(const double* f, double* out) const override {
@@ -507,7 +506,7 @@ class SphHydro final : public SphOperator {
   }
 
   /// out_i = sum_j w_j f_j W_ij / M0 over neighbours, self and mirror images: summation
-  /// density with w = m, f = 1; the interpolant with w = m/rho.
+  /// density with w = m and no f (f = 1); the interpolant with w = m/rho.
   void kernel_sum(const CellList<D>& cells, const double* w, const double* f, double* out) const {
     const double r2max = radius_ * radius_;
     const std::size_t n = n_;
@@ -523,7 +522,7 @@ class SphHydro final : public SphOperator {
           const double d = x_[k * n + i] - x_[k * n + j];
           r2 += d * d;
         }
-        if (r2 < r2max) sum += w[j] * f[j] * Kernel::value(std::sqrt(r2), h_);
+        if (r2 < r2max) sum += w[j] * (f ? f[j] : 1.0) * Kernel::value(std::sqrt(r2), h_);
       });
       if (wall_ && x_[i] < radius_)
         for (std::size_t j : near) {
@@ -532,7 +531,7 @@ class SphHydro final : public SphOperator {
             const double d = x_[k * n + i] - (k == 0 ? -x_[j] : x_[k * n + j]);
             r2 += d * d;
           }
-          if (r2 < r2max) sum += w[j] * f[j] * Kernel::value(std::sqrt(r2), h_);
+          if (r2 < r2max) sum += w[j] * (f ? f[j] : 1.0) * Kernel::value(std::sqrt(r2), h_);
         }
       result[i] = sum * value_scale_;
     }
@@ -540,8 +539,7 @@ class SphHydro final : public SphOperator {
   }
 
   void summation_into(const CellList<D>& cells, double* out) const {
-    std::vector<double> ones(n_, 1.0);
-    kernel_sum(cells, m_, ones.data(), out);
+    kernel_sum(cells, m_, nullptr, out);
   }
 
   SphSettings s_;
