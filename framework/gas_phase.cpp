@@ -110,7 +110,9 @@ void ThreeStageClosure::evaluate_one(std::size_t i) {
     c_[i] = l.c;
   } else {
     p_[i] = void_pressure(K, rho);
-    c_[i] = t.c0 / (1.0 - K);
+    // A lone particle carries no signal to anyone: its frozen sound speed, which grows without
+    // bound as K -> 1, must not set the step of the whole layer.
+    c_[i] = stage_[i] == stage_lone ? t.c0 : t.c0 / (1.0 - K);
   }
   p_gas_[i] = p_[i];  // model (1): gas and liquid pressures equal
 }

@@ -188,6 +188,9 @@ TEST_CASE("stage 3 follows its law as written, and returns to 2 when neighbours 
     }
     // The linear law has reached 1 by now (K3 + rate s = 0.3 + 0.74) and is held just below;
     // the hyperbolic one approaches 1 without reaching it.
+    // A lone particle has nobody to signal to: its sound speed stays the liquid's, so that a K
+    // near 1 (c_l / (1 - K) -> inf) does not stop the layer's clock.
+    CHECK(p.field("c") == Approx(1500.0));
     if (law == "linear") {
       CHECK(p.field("K") == p.settings.k_cap);
     } else {
