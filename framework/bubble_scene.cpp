@@ -157,8 +157,8 @@ BubbleResult solve_batch(const BubbleSettings& s,
   ProgressLine progress(0.0, s.t_end, show_progress);
   const auto start = std::chrono::steady_clock::now();
 
-  // Every bubble's state (R at [i], R' at [n + i]) and step size; the batch integrates only
-  // those that have not failed, gathered into a dense batch each interval.
+  // Every bubble's state and step size, by bubble; the batch integrates only those that have
+  // not failed, gathered into a dense batch (R at [j], R' at [m + j]) each interval.
   std::vector<double> R(un, s.R0), Rdot(un, s.Rdot0), h(un, 0.0), reached(un, s.t_end);
   std::vector<long> alive(un);
   for (long i = 0; i < n; ++i) alive[static_cast<std::size_t>(i)] = i;
@@ -201,7 +201,7 @@ BubbleResult solve_batch(const BubbleSettings& s,
     }
     // The batch hands out systems in chunks of 64 (solvers/README.md): a smaller batch runs on
     // one thread anyway, and waking idle threads at every output interval costs more than the
-    // steps themselves (a 60-bubble sweep: 40 times slower with 2 threads on 2 cores).
+    // steps themselves (a 60-bubble sweep ran about 40 times slower with 2 threads on 2 cores).
     const int threads = m >= 2 * 64 ? s.threads : 1;
     auto system_at = [&](long j) -> const System& {
       return systems[static_cast<std::size_t>(alive[static_cast<std::size_t>(j)])];

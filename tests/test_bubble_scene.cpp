@@ -251,6 +251,45 @@ TEST_CASE(
   CHECK(j["sweep"]["window_start"].get<double>() == Approx(5e-5));
 }
 
+TEST_CASE("a ramp of the far-field pressure compresses the bubble to the gas law's radius",
+          "[bubble_scene][ramp]") {
+  // Rayleigh-Plesset with viscosity, in equilibrium at 1 bar, the far field ramped to 10 bar
+  // between 10 and 110 us (33 natural periods: nearly quasi-static), then left to ring down
+  // (viscous decay time rho R^2/(2 mu) = 17 us at the new radius). At rest under p_f the wall
+  // pressure is the polytropic gas's, so R = R0 (p_g0/p_f)^(1/(3 gamma)) (physics/
+  // polytropic_gas.hpp: a fixed mass of gas, p R^(3 gamma) constant).
+  const Registry registry = builtin_registry();
+  const Scene scene = Scene::parse(R"(
+kind = "bubble"
+t_end = 4e-4
+dt_out = 1e-6
+[bubble]
+law = "rayleigh_plesset"
+R0 = 10e-6
+p_inf = 1e5
+p_step = 9e5
+t_step = 1e-5
+ramp_time = 1e-4
+mu = 1e-3
+[integrator]
+rtol = 1e-10
+)",
+                                   "ramp.toml", {}, registry.modules());
+  const BubbleSimulation sim(scene);
+  const BubbleResult r = sim.solve();
+  REQUIRE(r.ok());
+  REQUIRE(r.samples.size() == 401);
+  double before = 0;
+  for (const BubbleSample& s : r.samples)
+    if (s.t <= 1e-5) before = std::fmax(before, std::fabs(s.R / 10e-6 - 1));
+  CHECK(before < 1e-12);  // held at equilibrium until the ramp starts
+  const double R_eq = 10e-6 * std::pow(1e5 / 1e6, 1 / (3 * 1.4));
+  const BubbleSample& last = r.samples.back();
+  std::printf("pressure ramp 1 -> 10 bar: R(t_end)/R_eq - 1 = %.3e\n", last.R / R_eq - 1);
+  CHECK(last.R == Approx(R_eq).epsilon(1e-6));
+  CHECK(last.p_gas == Approx(1e6).epsilon(1e-5));
+}
+
 TEST_CASE("a bubble scene's output folder and its resolved scene.toml", "[bubble_scene]") {
   const fs::path dir = fresh_dir("output");
   const RunSummary r = run_scene(case_file("minnaert.toml"), dir, {"t_end=1e-6"});
