@@ -13,6 +13,8 @@
 #include <sys/wait.h>
 
 #include <catch2/catch.hpp>
+
+#include "command.hpp"
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -89,21 +91,8 @@ Table read_csv(const fs::path& path) {
   return t;
 }
 
-struct CommandResult {
-  int code;
-  std::string output;
-};
-
-CommandResult run_bubbly(const std::string& args) {
-  const std::string cmd = std::string(BUBBLY_BINARY_DIR) + "/app/bubbly " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  REQUIRE(pipe);
-  std::string out;
-  char buf[4096];
-  while (std::fgets(buf, sizeof buf, pipe)) out += buf;
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+using test::CommandResult;
+using test::run_bubbly;
 
 /// Runs a scene file through the registry into `dir`, as `bubbly run` does.
 RunSummary run_scene(const std::string& file, const fs::path& dir,

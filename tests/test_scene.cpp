@@ -9,27 +9,15 @@
 #include <sstream>
 
 #include "framework/errors.hpp"
+#include "command.hpp"
 #include "support.hpp"
 
 using namespace bubbly;
 
 namespace {
 
-struct CommandResult {
-  int code;
-  std::string output;
-};
-
-CommandResult run_bubbly(const std::string& args) {
-  const std::string cmd = std::string(BUBBLY_BINARY_DIR) + "/app/bubbly " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  REQUIRE(pipe);
-  std::string out;
-  char buf[4096];
-  while (std::fgets(buf, sizeof buf, pipe)) out += buf;
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+using test::CommandResult;
+using test::run_bubbly;
 
 std::string read_file(const std::string& path) {
   std::ifstream in(path);
