@@ -1,7 +1,6 @@
 // The scene language: bad files refused with exit code 2 naming the file and the key,
 // overrides, defaults, and docs/scene-keys.md generated from the declarations.
 #include <catch2/catch.hpp>
-#include <sys/wait.h>
 
 #include <cstdio>
 #include <filesystem>
