@@ -78,4 +78,31 @@ BUBBLY_HD Outcome adaptive_integrate(Stepper& stepper, const S& sys, double t0, 
   }
 }
 
+/// Equal steps of at most ctl.fixed_step without error control (order tests), with the same
+/// stepper: a step that gives an inadmissible or non-finite state fails the system at once.
+template <class Stepper, OdeSystem S>
+BUBBLY_HD Outcome fixed_step_integrate(Stepper& stepper, const S& sys, double t0, double t1,
+                                       double* y, const Tolerances<S::size>& tol,
+                                       const StepControl& ctl, Stats& st) {
+  constexpr int N = S::size;
+  if (!(t1 >= t0) || !sys.admissible(y)) return {Status::invalid_input, t0};
+  if (t1 == t0) return {Status::ok, t1};
+  const long n = fixed_step_count(t0, t1, ctl.fixed_step);
+  if (n > ctl.max_steps) return {Status::too_many_steps, t0};
+  const double hs = (t1 - t0) / static_cast<double>(n);
+  stepper.estimate_error = false;
+  stepper.begin(sys, t0, y, st);
+  double ynew[N];
+  for (long i = 0; i < n; ++i) {
+    const double t = t0 + static_cast<double>(i) * hs;
+    stepper.start(sys, t, y, st);
+    const Attempt a = stepper.attempt(sys, t, y, hs, ynew, tol, st);
+    if (a.status != Status::ok) return {a.status, t};
+    stepper.accept();
+    for (int k = 0; k < N; ++k) y[k] = ynew[k];
+    ++st.steps;
+  }
+  return {Status::ok, t1};
+}
+
 }  // namespace bubbly::ode::detail

@@ -118,27 +118,9 @@ struct Dopri5 {
   BUBBLY_HD static Outcome integrate(const S& sys, double t0, double t1, double* y, double& h,
                                      const Tolerances<S::size>& tol, const StepControl& ctl,
                                      Stats& st) {
-    constexpr int N = S::size;
-    detail::Dopri5Stepper<N> stepper;
-    if (ctl.fixed_step > 0.0) {
-      if (!(t1 >= t0) || !sys.admissible(y)) return {Status::invalid_input, t0};
-      if (t1 == t0) return {Status::ok, t1};
-      const long n = detail::fixed_step_count(t0, t1, ctl.fixed_step);
-      if (n > ctl.max_steps) return {Status::too_many_steps, t0};
-      const double hs = (t1 - t0) / static_cast<double>(n);
-      stepper.estimate_error = false;
-      stepper.begin(sys, t0, y, st);
-      double ynew[N];
-      for (long i = 0; i < n; ++i) {
-        const double t = t0 + static_cast<double>(i) * hs;
-        const detail::Attempt a = stepper.attempt(sys, t, y, hs, ynew, tol, st);
-        if (a.status != Status::ok) return {a.status, t};
-        stepper.accept();
-        for (int k = 0; k < N; ++k) y[k] = ynew[k];
-        ++st.steps;
-      }
-      return {Status::ok, t1};
-    }
+    detail::Dopri5Stepper<S::size> stepper;
+    if (ctl.fixed_step > 0.0)
+      return detail::fixed_step_integrate(stepper, sys, t0, t1, y, tol, ctl, st);
     return detail::adaptive_integrate(stepper, sys, t0, t1, y, h, tol, ctl, st);
   }
 };
