@@ -361,8 +361,7 @@ BubbleSettings BubbleSettings::from_scene(const Scene& scene) {
   s.far.ramp_time = scene.real("bubble.ramp_time");
   s.far.p_amplitude = scene.real("bubble.p_amplitude");
   s.t_end = scene.real("t_end");
-  s.dt_out = scene.real("dt_out");
-  if (s.dt_out == 0.0) s.dt_out = s.t_end / 100.0;
+  s.dt_out = series_interval(scene);
   s.threads = static_cast<int>(scene.integer("threads"));
 
   if (!scene.reals("times").empty())

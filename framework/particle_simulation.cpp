@@ -9,8 +9,7 @@ SchedulerSettings scheduler_settings(const Scene& scene) {
   SchedulerSettings s;
   s.t_end = scene.real("t_end");
   s.times = scene.reals("times");
-  s.dt_out = scene.real("dt_out");
-  if (s.dt_out == 0.0) s.dt_out = s.t_end / 100.0;
+  s.dt_out = series_interval(scene);
   s.splitting = scene.string("sph.splitting");
   return s;
 }

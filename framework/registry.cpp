@@ -166,6 +166,11 @@ ModuleKeys bubble_keys() {
 
 }  // namespace
 
+double series_interval(const Scene& scene) {
+  const double dt_out = scene.real("dt_out");
+  return dt_out == 0.0 ? scene.real("t_end") / 100.0 : dt_out;
+}
+
 void validate_run_keys(const Scene& scene) {
   const double t_end = scene.real("t_end");
   for (double t : scene.reals("times"))

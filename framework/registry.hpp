@@ -48,6 +48,9 @@ class Registry {
 /// A registry holding every module of this build.
 Registry builtin_registry();
 
+/// The series interval `dt_out`, its 0 read as t_end / 100 (the key's declared meaning).
+double series_interval(const Scene& scene);
+
 /// The checks that span several keys of the top-level table (times within t_end, ...).
 void validate_run_keys(const Scene& scene);
 
