@@ -13,7 +13,6 @@
 
 namespace bubbly {
 
-
 double void_pressure_from_scene(const Scene& scene) {
   const std::string v = scene.string("eos.p_void");
   return v == "ambient" ? scene.real("sph.p_ambient") : 0.0;
@@ -32,10 +31,13 @@ GasPhaseSettings GasPhaseSettings::from_scene(const Scene& scene) {
   s.Rdot0 = scene.real("bubble.Rdot0");
   s.frozen_pressure = scene.string("bubble.coupling") == "frozen_pressure";
   const std::string v = scene.string("eos.p_void");
-  s.p_void = v == "gas" ? VoidPressure::gas : v == "ambient" ? VoidPressure::ambient
-                                                             : VoidPressure::zero;
+  s.p_void = v == "gas"       ? VoidPressure::gas
+             : v == "ambient" ? VoidPressure::ambient
+                              : VoidPressure::zero;
   s.hyperbolic = scene.string("bubble.stage3_law") == "hyperbolic";
+  s.continuity_rate = scene.string("bubble.stage3_rate") == "continuity";
   s.rate_window = scene.real("bubble.rate_window");
+  s.wall = scene.string("sph.left_boundary") == "wall";
   s.method = integrator_from_scene(scene);
   const double scale[2] = {s.ikw.R0, 1.0};  // R in m, R' in m/s
   s.tolerances = tolerances_from_scene<2>(scene, scale);
@@ -54,16 +56,17 @@ ThreeStageClosure::ThreeStageClosure(const GasPhaseSettings& s)
 }
 
 std::vector<FieldUse> ThreeStageClosure::fields() const {
-  return {{{"rho", "kg/m^3", 1, true, "mixture density"}, Access::read},
-          {{"m", "kg", 1, true, "particle mass"}, Access::read},
-          {{"R", "m", 1, true, "bubble radius"}, Access::read},
-          {{"Rdot", "m/s", 1, true, "bubble wall velocity"}, Access::read},
-          {{"stage", "", 1, true, "stage of the gas-concentration scheme (1, 2, 3)"}, Access::read},
-          {{"p", "Pa", 1, true, "pressure of the medium (absolute)"}, Access::write},
-          {{"c", "m/s", 1, false, "signal speed (frozen sound speed c_l / (1 - K))"}, Access::write},
-          {{"K", "", 1, true, "gas concentration (volume fraction), the particle's own value"},
-           Access::write},
-          {{"p_gas", "Pa", 1, true, "gas pressure in the bubbles"}, Access::write}};
+  return {
+      {{"rho", "kg/m^3", 1, true, "mixture density"}, Access::read},
+      {{"m", "kg", 1, true, "particle mass"}, Access::read},
+      {{"R", "m", 1, true, "bubble radius"}, Access::read},
+      {{"Rdot", "m/s", 1, true, "bubble wall velocity"}, Access::read},
+      {{"stage", "", 1, true, "stage of the gas-concentration scheme (1, 2, 3)"}, Access::read},
+      {{"p", "Pa", 1, true, "pressure of the medium (absolute)"}, Access::write},
+      {{"c", "m/s", 1, false, "signal speed (frozen sound speed c_l / (1 - K))"}, Access::write},
+      {{"K", "", 1, true, "gas concentration (volume fraction), the particle's own value"},
+       Access::write},
+      {{"p_gas", "Pa", 1, true, "gas pressure in the bubbles"}, Access::write}};
 }
 
 void ThreeStageClosure::bind(ParticleStore& store) {
@@ -81,9 +84,12 @@ void ThreeStageClosure::bind(ParticleStore& store) {
 
 double ThreeStageClosure::void_pressure(double K, double rho) const {
   switch (s_.p_void) {
-    case VoidPressure::gas: return void_gas_pressure(void_gas_, K, rho);
-    case VoidPressure::ambient: return s_.p_ambient;
-    case VoidPressure::zero: break;
+    case VoidPressure::gas:
+      return void_gas_pressure(void_gas_, K, rho);
+    case VoidPressure::ambient:
+      return s_.p_ambient;
+    case VoidPressure::zero:
+      break;
   }
   return 0.0;
 }
@@ -121,9 +127,7 @@ void ThreeStageClosure::evaluate(std::size_t n) {
   for (std::size_t i = 0; i < n; ++i) evaluate_one(i);
 }
 
-double ThreeStageClosure::equilibrium_density(double) const {
-  return ikw_initial_density(s_.ikw);
-}
+double ThreeStageClosure::equilibrium_density(double) const { return ikw_initial_density(s_.ikw); }
 
 double ThreeStageClosure::specific_energy(std::size_t i, double p_out) const {
   // Liquid elastic energy of the liquid phase (absolute pressure) plus the work of the
@@ -142,7 +146,8 @@ void ThreeStageClosure::sums(Sums& out) const {
     if (stage_[i] == stage_bubbly) {
       const double rho_l = rho_[i] / (1.0 - K_[i]);
       const double R = R_[i];
-      bubbles += m_[i] * bubbles_per_mass_ * 2.0 * std::numbers::pi * rho_l * R * R * R * Rdot_[i] * Rdot_[i];
+      bubbles += m_[i] * bubbles_per_mass_ * 2.0 * std::numbers::pi * rho_l * R * R * R * Rdot_[i] *
+                 Rdot_[i];
     }
   }
   out.emplace_back("E_gas", gas);
@@ -156,24 +161,31 @@ GasPhaseOperator::GasPhaseOperator(const GasPhaseSettings& s, ThreeStageClosure&
     : s_(s), closure_(closure), sph_(sph) {}
 
 std::vector<FieldUse> GasPhaseOperator::fields() const {
-  return {{{"rho", "kg/m^3", 1, true, "mixture density"}, Access::read},
-          {{"p", "Pa", 1, true, "pressure of the medium (absolute)"}, Access::read},
-          {{"R", "m", 1, true, "bubble radius"}, Access::write},
-          {{"Rdot", "m/s", 1, true, "bubble wall velocity"}, Access::write},
-          {{"stage", "", 1, true, "stage of the gas-concentration scheme (1, 2, 3)"}, Access::write},
-          {{"K", "", 1, true, "gas concentration (volume fraction), the particle's own value"},
-           Access::write},
-          {{"K_interp", "", 1, true, "SPH interpolant of K (seed eq. 5)"}, Access::write},
-          {{"K3", "", 1, false, "K when stage 3 began"}, Access::write},
-          {{"t3", "s", 1, false, "time stage 3 began"}, Access::write},
-          {{"Kdot", "1/s", 1, false, "rate of K (filtered in stage 2, frozen in 3)"}, Access::write},
-          {{"h_bubble", "s", 1, false, "the bubble integrator's next step"}, Access::write}};
+  return {
+      {{"rho", "kg/m^3", 1, true, "mixture density"}, Access::read},
+      {{"p", "Pa", 1, true, "pressure of the medium (absolute)"}, Access::read},
+      {{"x", "m", 1, true, "position"}, Access::read},
+      {{"v", "m/s", 1, true, "velocity"}, Access::read},
+      {{"R", "m", 1, true, "bubble radius"}, Access::write},
+      {{"Rdot", "m/s", 1, true, "bubble wall velocity"}, Access::write},
+      {{"stage", "", 1, true, "stage of the gas-concentration scheme (1, 2, 3)"}, Access::write},
+      {{"K", "", 1, true, "gas concentration (volume fraction), the particle's own value"},
+       Access::write},
+      {{"K_interp", "", 1, true, "SPH interpolant of K (seed eq. 5)"}, Access::write},
+      {{"K3", "", 1, false, "K when stage 3 began"}, Access::write},
+      {{"t3", "s", 1, false, "time stage 3 began"}, Access::write},
+      {{"Kdot", "1/s", 1, false,
+        "rate of K (stage 2: continuity rate, filtered if stage3_rate = filtered; frozen in 3)"},
+       Access::write},
+      {{"h_bubble", "s", 1, false, "the bubble integrator's next step"}, Access::write}};
 }
 
 void GasPhaseOperator::bind(ParticleStore& store) {
   n_ = store.size();
   rho_ = store.data("rho");
   p_ = store.data("p");
+  x_ = store.data("x");
+  v_ = store.data("v");
   R_ = store.data("R");
   Rdot_ = store.data("Rdot");
   stage_ = store.data("stage");
@@ -195,6 +207,7 @@ void GasPhaseOperator::initialise(double t0) {
     K_[i] = s_.ikw.K0;
     K3_[i] = t3_[i] = Kdot_[i] = h_[i] = 0.0;
   }
+  entered_foam_.assign(n_, first == stage_foam ? 1 : 0);
   t_last_ = t0;
 }
 
@@ -259,6 +272,14 @@ void GasPhaseOperator::advance(double t, double dt) {
     }
 }
 
+void GasPhaseOperator::counters(Sums& out) const {
+  out.emplace_back("bubble_steps", static_cast<double>(stats_.steps));
+  out.emplace_back("bubble_rejected", static_cast<double>(stats_.rejected));
+  out.emplace_back("bubble_rhs_evals", static_cast<double>(stats_.rhs_evals));
+  out.emplace_back("bubble_jac_evals", static_cast<double>(stats_.jac_evals));
+  out.emplace_back("bubble_lu_decompositions", static_cast<double>(stats_.lu_decompositions));
+}
+
 void GasPhaseOperator::switch_stage(std::size_t i, double to, double t) {
   const double from = stage_[i], K_before = K_[i], p_before = p_[i];
   stage_[i] = to;
@@ -266,9 +287,39 @@ void GasPhaseOperator::switch_stage(std::size_t i, double to, double t) {
     K3_[i] = K_[i];
     t3_[i] = t;
   }
+  if (to == stage_foam) entered_foam_[i] = 1;
   closure_.evaluate_one(i);
   stages_.rows.push_back(fmt::format("{:.10e},{},{:.0f},{:.0f},{:.10e},{:.10e},{:.10e},{:.10e}", t,
                                      i, from, to, K_before, K_[i], p_before, p_[i]));
+}
+
+void GasPhaseOperator::cell_rates() {
+  // Particles rarely overtake one another: insertion sort of last step's order is O(n).
+  if (order_.size() != n_) {
+    order_.resize(n_);
+    for (std::size_t i = 0; i < n_; ++i) order_[i] = i;
+  }
+  for (std::size_t k = 1; k < n_; ++k) {
+    const std::size_t i = order_[k];
+    std::size_t j = k;
+    for (; j > 0 && x_[order_[j - 1]] > x_[i]; --j) order_[j] = order_[j - 1];
+    order_[j] = i;
+  }
+  rate_.resize(n_);
+  for (std::size_t k = 0; k < n_; ++k) {
+    const std::size_t i = order_[k];
+    if (stage_[i] != stage_foam) continue;
+    double x_lo, v_lo, x_hi = x_[i], v_hi = v_[i];  // the outermost: its cell ends at itself
+    if (k > 0) {
+      x_lo = x_[order_[k - 1]], v_lo = v_[order_[k - 1]];
+    } else if (s_.wall) {
+      x_lo = -x_[i], v_lo = -v_[i];  // the particle's own mirror image
+    } else {
+      x_lo = x_[i], v_lo = v_[i];
+    }
+    if (k + 1 < n_) x_hi = x_[order_[k + 1]], v_hi = v_[order_[k + 1]];
+    rate_[i] = x_hi > x_lo ? cell_concentration_rate(K_[i], x_lo, v_lo, x_hi, v_hi) : 0.0;
+  }
 }
 
 void GasPhaseOperator::finish_step(double t) {
@@ -281,18 +332,20 @@ void GasPhaseOperator::finish_step(double t) {
   // The rate K would be frozen at is filtered over a fixed physical time: a one-step
   // difference is noisy, and the rate must not depend on the step (docs/gas-concentration.md).
   const double weight = 1.0 - std::exp(-dt / s_.rate_window);
+  for (std::size_t i = 0; i < n_; ++i)
+    if (stage_[i] == stage_bubbly && K_[i] > s_.K_switch) switch_stage(i, stage_foam, t);
+  bool foam = false;
+  for (std::size_t i = 0; i < n_ && !foam; ++i) foam = stage_[i] == stage_foam;
+  if (foam && !s_.continuity_rate) cell_rates();
   for (std::size_t i = 0; i < n_; ++i) {
     const double stage = stage_[i];
-    if (stage == stage_bubbly) {
-      if (K_[i] > s_.K_switch) {
-        switch_stage(i, stage_foam, t);
-        Kdot_[i] = rho_[i] < rho0 ? -drho[i] / rho0 : 0.0;
-      }
-    } else if (stage == stage_foam) {
-      const double rate = rho_[i] < rho0 ? -drho[i] / rho0 : 0.0;
-      Kdot_[i] += weight * (rate - Kdot_[i]);
+    if (stage == stage_foam) {
+      const double rate = s_.continuity_rate ? (rho_[i] < rho0 ? -drho[i] / rho0 : 0.0) : rate_[i];
+      // Filtered from the step the particle entered stage 2, starting from its first value.
+      Kdot_[i] = entered_foam_[i] ? rate : Kdot_[i] + weight * (rate - Kdot_[i]);
+      entered_foam_[i] = 0;
       if (neighbours[i] == 0 && K_[i] > 0.0) switch_stage(i, stage_lone, t);
-    } else if (neighbours[i] > 0) {
+    } else if (stage == stage_lone && neighbours[i] > 0) {
       switch_stage(i, stage_foam, t);  // a lone particle that meets others again
     }
   }

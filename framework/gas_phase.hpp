@@ -30,15 +30,17 @@ namespace bubbly {
 enum class VoidPressure { gas, zero, ambient };
 
 struct GasPhaseSettings {
-  IkwParams ikw;          ///< the medium's initial state: liquid, p1, K0, R0, gamma
+  IkwParams ikw;  ///< the medium's initial state: liquid, p1, K0, R0, gamma
   double p_ambient = 101325.0;
-  double K_switch = 0.2;  ///< stage 1 -> 2
-  double Rdot0 = 0.0;     ///< initial bubble wall velocity, m/s
+  double K_switch = 0.2;         ///< stage 1 -> 2
+  double Rdot0 = 0.0;            ///< initial bubble wall velocity, m/s
   bool frozen_pressure = false;  ///< the bubble step holds p instead of rho (counter-example)
   VoidPressure p_void = VoidPressure::gas;
-  bool hyperbolic = false;   ///< the stage-3 law: linear (the seed) or hyperbolic
-  double rate_window = 1e-6; ///< time constant of the K-rate filter of stage 2, s
-  double k_cap = 1.0 - 1e-9; ///< where the linear law is held
+  bool hyperbolic = false;       ///< the stage-3 law: linear (the seed) or hyperbolic
+  bool continuity_rate = false;  ///< the rate of K is model (1)'s continuity rate, not the cell's
+  double rate_window = 1e-6;     ///< time constant of the K-rate filter of stage 2, s
+  bool wall = true;              ///< a mirror wall at x = 0 (the nearest particle of the first)
+  double k_cap = 1.0 - 1e-9;     ///< where the linear law is held
   ode::Method method = ode::Method::dopri5;
   ode::Tolerances<2> tolerances{1e-8, {1e-13, 1e-5}};
   ode::StepControl control{};
@@ -71,8 +73,7 @@ class ThreeStageClosure final : public Closure {
   VoidGas void_gas_;
   double bubbles_per_mass_;
   std::size_t n_ = 0;
-  const double *rho_ = nullptr, *R_ = nullptr, *Rdot_ = nullptr, *stage_ = nullptr,
-               *m_ = nullptr;
+  const double *rho_ = nullptr, *R_ = nullptr, *Rdot_ = nullptr, *stage_ = nullptr, *m_ = nullptr;
   double *p_ = nullptr, *c_ = nullptr, *K_ = nullptr, *p_gas_ = nullptr;
 };
 
@@ -87,23 +88,30 @@ class GasPhaseOperator final : public Operator {
   void finish_step(double t) override;
   void synchronise() override;
   const EventTable* events() const override { return &stages_; }
+  void counters(Sums& out) const override;
   /// ODE statistics summed over the run.
   const ode::Stats& ode_stats() const { return stats_; }
 
  private:
   void switch_stage(std::size_t i, double to, double t);
+  /// The rate of K of every stage-2 particle's cell (physics/three_stage.hpp) from its
+  /// nearest particles, into rate_.
+  void cell_rates();
   GasPhaseSettings s_;
   ThreeStageClosure& closure_;
   SphOperator& sph_;
   std::size_t n_ = 0;
   double *R_ = nullptr, *Rdot_ = nullptr, *stage_ = nullptr, *K_ = nullptr, *K_interp_ = nullptr,
          *K3_ = nullptr, *t3_ = nullptr, *Kdot_ = nullptr, *h_ = nullptr, *p_ = nullptr;
-  const double* rho_ = nullptr;
+  const double *rho_ = nullptr, *x_ = nullptr, *v_ = nullptr;
   double t_last_ = 0.0;
   // Batch buffers of the stage-1 particles, kept between steps.
   std::vector<std::size_t> batch_;
   std::vector<double> y_, hb_;
   std::vector<ode::Status> status_;
+  std::vector<std::size_t> order_;  ///< particles by position, kept sorted between steps
+  std::vector<double> rate_;        ///< the unfiltered rate of K of stage-2 particles
+  std::vector<char> entered_foam_;  ///< entered stage 2 this step: the filter starts
   ode::Stats stats_{};
   EventTable stages_{"stages.csv", "t,particle,from,to,K_before,K_after,p_before,p_after", {}};
 };

@@ -34,6 +34,8 @@ class Module {
   virtual void bind(ParticleStore& store) = 0;
   /// Global sums at the current state, appended to `out`.
   virtual void sums(Sums& /*out*/) const {}
+  /// Work counters over the run (ODE steps, RHS evaluations...) for summary.json.
+  virtual void counters(Sums& /*out*/) const {}
   /// Events this module records, or none.
   virtual const EventTable* events() const { return nullptr; }
 };

@@ -25,8 +25,8 @@ void write_dataset(hid_t file, const std::string& name, const double* data, hsiz
                    hsize_t cols, bool matrix) {
   const hsize_t dims[2] = {rows, cols};
   hid_t space = H5Screate_simple(matrix ? 2 : 1, dims, nullptr);
-  hid_t set = H5Dcreate2(file, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT,
-                         H5P_DEFAULT);
+  hid_t set =
+      H5Dcreate2(file, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   if (set < 0) throw std::runtime_error("HDF5: cannot create dataset " + name);
   check(H5Dwrite(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "write");
   H5Dclose(set);
@@ -58,8 +58,12 @@ void write_file_atomically(const std::string& path, const std::string& text) {
 RunOutput::RunOutput(std::string dir, const Scene& scene, const ParticleStore& store,
                      std::vector<const Module*> modules, std::vector<std::size_t> probes,
                      int dimension, bool progress)
-    : dir_(std::move(dir)), scene_(scene), store_(store), modules_(std::move(modules)),
-      probes_(std::move(probes)), dim_(dimension),
+    : dir_(std::move(dir)),
+      scene_(scene),
+      store_(store),
+      modules_(std::move(modules)),
+      probes_(std::move(probes)),
+      dim_(dimension),
       progress_(0.0, scene.real("t_end"), progress) {
   fs::create_directories(fs::path(dir_) / "snapshots");
   // Stale results of an earlier run in the same folder would be mixed with ours.
@@ -193,8 +197,11 @@ void RunOutput::write_master() {
           "<Attribute Name=\"{}\" AttributeType=\"{}\" Center=\"Node\"><DataItem "
           "Dimensions=\"{}{}\" NumberType=\"Float\" Precision=\"8\" "
           "Format=\"HDF\">{}:/{}</DataItem></Attribute>\n",
-          f->name, f->components == 3 ? "Vector" : f->components == 1 ? "Scalar" : "Matrix", n, vec ? fmt::format(" {}", f->components) : "",
-          file_name, f->name);
+          f->name,
+          f->components == 3   ? "Vector"
+          : f->components == 1 ? "Scalar"
+                               : "Matrix",
+          n, vec ? fmt::format(" {}", f->components) : "", file_name, f->name);
     }
     x += "</Grid>\n";
   }
@@ -220,13 +227,16 @@ void RunOutput::write_summary(const RunSummary& r) {
   j["t_reached"] = r.t_reached;
   j["wall_seconds"] = r.wall_seconds;
   j["particle_steps_per_second"] =
-      r.wall_seconds > 0 ? static_cast<double>(r.steps) * static_cast<double>(store_.size()) /
-                               r.wall_seconds
-                         : 0.0;
+      r.wall_seconds > 0
+          ? static_cast<double>(r.steps) * static_cast<double>(store_.size()) / r.wall_seconds
+          : 0.0;
   j["snapshots"] = snapshot_times_;
   Sums sums;
   for (const auto* m : modules_) m->sums(sums);
   for (const auto& [name, value] : sums) j["final"][name] = value;
+  Sums counters;
+  for (const auto* m : modules_) m->counters(counters);
+  for (const auto& [name, value] : counters) j["counters"][name] = value;
   write_file_atomically((fs::path(dir_) / "summary.json").string(), j.dump(2) + "\n");
 }
 

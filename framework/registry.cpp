@@ -2,8 +2,8 @@
 
 #include <fmt/format.h>
 
-#include "framework/integrator_keys.hpp"
 #include "framework/bubble_scene.hpp"
+#include "framework/integrator_keys.hpp"
 #include "framework/particle_simulation.hpp"
 
 namespace bubbly {
@@ -11,8 +11,8 @@ namespace bubbly {
 namespace {
 
 ModuleKeys run_keys() {
-  ModuleKeys m{"run", "Every scene: what it is, how long it runs, what it writes, where it runs.",
-               {}, {}};
+  ModuleKeys m{
+      "run", "Every scene: what it is, how long it runs, what it writes, where it runs.", {}, {}};
   auto& k = m.keys;
   k.push_back(KeySpec::string("", "name", {}, "scene name (empty: the file name without .toml)")
                   .fallback(std::string("")));
@@ -21,10 +21,10 @@ ModuleKeys run_keys() {
   k.push_back(KeySpec::real_list("", "times", "s", "snapshot times (written to snapshots.h5)")
                   .at_least(0)
                   .fallback(std::vector<double>{}));
-  k.push_back(KeySpec::real("", "dt_out", "s",
-                            "interval of the time series (probes.csv); 0: t_end/100")
-                  .at_least(0)
-                  .fallback(0.0));
+  k.push_back(
+      KeySpec::real("", "dt_out", "s", "interval of the time series (probes.csv); 0: t_end/100")
+          .at_least(0)
+          .fallback(0.0));
   k.push_back(KeySpec::string("", "backend", {"cpu"}, "where the run executes")
                   .fallback(std::string("cpu")));
   k.push_back(KeySpec::integer("", "threads", "CPU threads (OpenMP)").at_least(1).fallback(1L));
@@ -32,11 +32,14 @@ ModuleKeys run_keys() {
 }
 
 ModuleKeys sph_keys() {
-  ModuleKeys m{"sph", "SPH hydrodynamics of a layer: wall at x = 0, free boundary at x = length.",
-               {{{"", "kind", {"sph"}}}}, {}};
+  ModuleKeys m{"sph",
+               "SPH hydrodynamics of a layer: wall at x = 0, free boundary at x = length.",
+               {{{"", "kind", {"sph"}}}},
+               {}};
   auto& k = m.keys;
   const std::string t = "sph";
-  k.push_back(KeySpec::integer(t, "dimension", "space dimension").at_least(1).at_most(3).fallback(1L));
+  k.push_back(
+      KeySpec::integer(t, "dimension", "space dimension").at_least(1).at_most(3).fallback(1L));
   k.push_back(KeySpec::real(t, "length", "m", "layer thickness").above(0));
   k.push_back(KeySpec::real(t, "spacing", "m", "initial particle spacing").above(0));
   k.push_back(KeySpec::real(t, "h_factor", "", "smoothing length h / spacing")
@@ -91,24 +94,32 @@ ModuleKeys sph_keys() {
 }
 
 ModuleKeys eos_keys() {
-  ModuleKeys m{"eos", "Liquid equation of state (Tait, own reference state) and the closure.",
-               {{{"", "kind", {"sph"}}}}, {}};
+  ModuleKeys m{"eos",
+               "Liquid equation of state (Tait, own reference state) and the closure.",
+               {{{"", "kind", {"sph"}}}},
+               {}};
   auto& k = m.keys;
   k.push_back(KeySpec::string("eos", "closure", {"tait", "cutoff", "two_phase", "three_stage"},
                               "tait: single-phase Tait, tension allowed; cutoff: p = p_void "
                               "where rho < rho0; two_phase: the seed's model (1); "
                               "three_stage: bubbles (IKW), then model (1), then K by inertia")
                   .fallback(std::string("tait")));
-  k.push_back(KeySpec::real("eos", "p_ref", "Pa", "Tait reference pressure").at_least(0).fallback(101325.0));
-  k.push_back(KeySpec::real("eos", "rho0", "kg/m^3", "liquid density at p_ref").above(0).fallback(1000.0));
-  k.push_back(KeySpec::real("eos", "c0", "m/s", "liquid sound speed at p_ref").above(0).fallback(1500.0));
+  k.push_back(KeySpec::real("eos", "p_ref", "Pa", "Tait reference pressure")
+                  .at_least(0)
+                  .fallback(101325.0));
+  k.push_back(
+      KeySpec::real("eos", "rho0", "kg/m^3", "liquid density at p_ref").above(0).fallback(1000.0));
+  k.push_back(
+      KeySpec::real("eos", "c0", "m/s", "liquid sound speed at p_ref").above(0).fallback(1500.0));
   k.push_back(KeySpec::real("eos", "n", "", "Tait exponent").above(1).fallback(7.0));
   return m;
 }
 
 ModuleKeys void_keys() {
-  ModuleKeys m{"eos.void", "Pressure where the liquid would be in tension (no gas to fill it).",
-               {{{"", "kind", {"sph"}}, {"eos", "closure", {"cutoff", "two_phase"}}}}, {}};
+  ModuleKeys m{"eos.void",
+               "Pressure where the liquid would be in tension (no gas to fill it).",
+               {{{"", "kind", {"sph"}}, {"eos", "closure", {"cutoff", "two_phase"}}}},
+               {}};
   m.keys.push_back(KeySpec::string("eos", "p_void", {"zero", "ambient"},
                                    "pressure where rho < rho0: 0, or p_ambient (the seed's \"0\" "
                                    "read as absolute or as gauge)")
@@ -117,8 +128,10 @@ ModuleKeys void_keys() {
 }
 
 ModuleKeys void_gas_keys() {
-  ModuleKeys m{"eos.void_gas", "Pressure of stages 2 and 3 of the three-stage scheme.",
-               {{{"", "kind", {"sph"}}, {"eos", "closure", {"three_stage"}}}}, {}};
+  ModuleKeys m{"eos.void_gas",
+               "Pressure of stages 2 and 3 of the three-stage scheme.",
+               {{{"", "kind", {"sph"}}, {"eos", "closure", {"three_stage"}}}},
+               {}};
   m.keys.push_back(KeySpec::string("eos", "p_void", {"gas", "zero", "ambient"},
                                    "pressure in stages 2-3: the particle's own gas expanding "
                                    "polytropically (continuous at the switch), 0, or p_ambient")
@@ -127,8 +140,10 @@ ModuleKeys void_gas_keys() {
 }
 
 ModuleKeys bubble_keys() {
-  ModuleKeys m{"bubble", "Bubbles carried by the liquid and the three-stage scheme for K.",
-               {{{"", "kind", {"sph"}}, {"eos", "closure", {"three_stage"}}}}, {}};
+  ModuleKeys m{"bubble",
+               "Bubbles carried by the liquid and the three-stage scheme for K.",
+               {{{"", "kind", {"sph"}}, {"eos", "closure", {"three_stage"}}}},
+               {}};
   auto& k = m.keys;
   const std::string t = "bubble";
   k.push_back(KeySpec::real(t, "K0", "", "initial gas concentration (volume fraction)")
@@ -156,6 +171,12 @@ ModuleKeys bubble_keys() {
                               "K beyond the no-neighbour limit: dK/dt held (the seed), or "
                               "1 - K ~ 1/(t - t*) with the same initial rate")
                   .fallback(std::string("linear")));
+  k.push_back(KeySpec::string(t, "stage3_rate", {"cell", "continuity"},
+                              "the rate of K in stage 2 that stage 3 keeps: the expansion of the "
+                              "particle's own cell between its nearest particles, or model (1)'s "
+                              "continuity rate (which vanishes as the last neighbour leaves the "
+                              "kernel's support)")
+                  .fallback(std::string("cell")));
   k.push_back(KeySpec::real(t, "rate_window", "s",
                             "time constant over which the rate of K is filtered in stage 2 "
                             "(the rate stage 3 keeps)")
@@ -196,8 +217,7 @@ std::string Registry::keys_markdown() const {
       "file is stale. A key is accepted only when the module that declares it is active in the "
       "scene. Keys of the top level are written before any `[table]`.\n";
   for (const auto& m : modules_) {
-    s += fmt::format("\n## {}\n\n{}\nActive: {}.\n\n", m.module, m.summary,
-                     describe_when(m, true));
+    s += fmt::format("\n## {}\n\n{}\nActive: {}.\n\n", m.module, m.summary, describe_when(m, true));
     s += "| key | type | unit | default | allowed | meaning |\n";
     s += "| --- | --- | --- | --- | --- | --- |\n";
     for (const auto& k : m.keys)

@@ -38,8 +38,9 @@ SphSettings SphSettings::from_scene(const Scene& scene) {
                                           s.length, s.spacing, cells));
   if (std::round(cells) < 2) scene.fail("sph.spacing", "the layer needs at least two particles");
   if (s.dimension != 1)
-    scene.fail("sph.dimension", "only 1D layers are built so far (the SPH code is "
-                                "dimension-generic; 2D/3D scene geometry is not yet written)");
+    scene.fail("sph.dimension",
+               "only 1D layers are built so far (the SPH code is "
+               "dimension-generic; 2D/3D scene geometry is not yet written)");
   return s;
 }
 
@@ -242,7 +243,9 @@ class SphHydro final : public SphOperator {
   }
 
   /// Every particle's new state is checked on the way (a NaN anywhere ends the run).
-  static bool admissible(double rho, double v) { return rho > 0.0 && std::isfinite(rho) && std::isfinite(v); }
+  static bool admissible(double rho, double v) {
+    return rho > 0.0 && std::isfinite(rho) && std::isfinite(v);
+  }
 
   // Predictor-corrector (midpoint) with one neighbour sweep per step: the midpoint state is
   // predicted with the rates of the previous midpoint, the step is taken with the rates there.
@@ -436,11 +439,25 @@ class SphHydro final : public SphOperator {
     const double r2max = radius_ * radius_;
     const double pa = s_.p_ambient;
     double force = 0.0, power = 0.0;
+    // A lone particle has no one-sided neighbourhood for the term above to act through, yet
+    // if it is the outermost one the ambient still presses on it: a slab of area spacing^(D-1)
+    // (per unit area in 1D) with p_a on its outer face and nothing but the sealed gap behind.
+    // Without this the ambient would stop acting on the layer the moment its surface particle
+    // flew off alone.
+    const double face = std::pow(s_.spacing, D - 1);
     for (std::size_t i = 0; i < n; ++i) {
       // The outer boundaries: the free end, and the other end when there is no wall.
-      const bool outer = x_[i] >= x_hi - radius_ || (!wall_ && x_[i] <= x_lo + radius_);
-      if (!outer) continue;
+      const bool at_hi = x_[i] >= x_hi - radius_, at_lo = !wall_ && x_[i] <= x_lo + radius_;
+      if (!at_hi && !at_lo) continue;
       double a[D] = {};
+      if (neighbours_[i] == 0) {
+        // Only the outermost particle itself can be lone and within reach of the end.
+        a[0] = (at_hi ? -pa : pa) * face / m_[i];
+        acc_[i] += a[0];
+        power += m_[i] * a[0] * v_[i];
+        force += m_[i] * a[0];
+        continue;
+      }
       cells.for_each_candidate(x_, i, [&](std::size_t j) {
         double dx[D], r2 = 0.0;
         for (int k = 0; k < D; ++k) {
@@ -547,15 +564,15 @@ class SphHydro final : public SphOperator {
   double h_, radius_;
   std::size_t n_ = 0;
   MonaghanViscosity av_;
-  double m1_ = 1.0, m0_ = 1.0, grad_scale_ = 1.0, value_scale_ = 1.0, inv_h_ = 1.0, grad_const_ = 1.0;
+  double m1_ = 1.0, m0_ = 1.0, grad_scale_ = 1.0, value_scale_ = 1.0, inv_h_ = 1.0,
+         grad_const_ = 1.0;
   bool summation_ = false, verlet_ = false, wall_ = true, have_rates_ = false;
   bool stale_ = false, invalid_ = false;
   double cmax_ = 0.0;
   double impulse_ = 0.0, wall_force_ = 0.0, ambient_impulse_ = 0.0, ambient_force_ = 0.0;
   double ambient_work_ = 0.0, ambient_power_ = 0.0;
   bool outer_only_ = false;
-  double *x_ = nullptr, *v_ = nullptr, *m_ = nullptr, *rho_ = nullptr, *p_ = nullptr,
-         *c_ = nullptr;
+  double *x_ = nullptr, *v_ = nullptr, *m_ = nullptr, *rho_ = nullptr, *p_ = nullptr, *c_ = nullptr;
   std::vector<double> acc_, drho_, pr2_, inv_rho2_, x0_, v0_, rho0_;
   std::vector<int> neighbours_;
   std::vector<std::size_t> near_;

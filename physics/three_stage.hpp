@@ -29,6 +29,17 @@ BUBBLY_HD inline double void_gas_pressure(const VoidGas& g, double K, double rho
   return g.p_g0 * std::pow(g.K0 * rho / (g.rho1 * K), g.gamma);
 }
 
+/// The rate of K of a particle in 1D from its own cell, the stretch of line between its
+/// nearest particles: the cell has length (x_hi - x_lo)/2 and a fixed liquid length, and
+/// 1 - K is their ratio, so dK/dt = (1 - K) (v_hi - v_lo) / (x_hi - x_lo). Unlike model (1)'s
+/// continuity rate it does not vanish when the nearest particle is beyond the kernel's reach:
+/// it is the expansion the particle has when it becomes alone, the rate stage 3 keeps.
+/// (For the outermost particle, the free end, pass its own position and velocity as hi.)
+BUBBLY_HD inline double cell_concentration_rate(double K, double x_lo, double v_lo, double x_hi,
+                                                double v_hi) {
+  return (1.0 - K) * (v_hi - v_lo) / (x_hi - x_lo);
+}
+
 /// Stage 3 laws: after the particle has lost its last neighbour, K grows "by inertia" from K3
 /// at the rate `rate` it had then. Both laws have dK/dt = rate at the switch.
 ///   linear (the seed):   K = K3 + rate t                 (reaches 1 at t = (1 - K3)/rate)

@@ -20,11 +20,16 @@ class ScriptedHydro final : public SphOperator {
   explicit ScriptedHydro(std::size_t n) : n_(n), rate_(n, 0.0), neighbours_(n, 2) {}
   std::string name() const override { return "scripted"; }
   std::vector<FieldUse> fields() const override {
-    return {{{"rho", "kg/m^3", 1, true, ""}, Access::write}, {{"m", "kg", 1, true, ""}, Access::write}};
+    return {{{"rho", "kg/m^3", 1, true, ""}, Access::write},
+            {{"m", "kg", 1, true, ""}, Access::write},
+            {{"x", "m", 1, true, ""}, Access::write},
+            {{"v", "m/s", 1, true, ""}, Access::write}};
   }
   void bind(ParticleStore& s) override {
     rho = s.data("rho");
     m = s.data("m");
+    x = s.data("x");
+    v = s.data("v");
   }
   void advance(double, double) override {}
   std::size_t particle_count() const override { return n_; }
@@ -39,14 +44,17 @@ class ScriptedHydro final : public SphOperator {
 
   double* rho = nullptr;
   double* m = nullptr;
+  double* x = nullptr;
+  double* v = nullptr;
   std::size_t n_;
   std::vector<double> rate_;
   std::vector<int> neighbours_;
 };
 
 struct OneParticle {
-  explicit OneParticle(const std::string& law = "linear") {
-    const Scene scene = test::scene_from(R"(
+  explicit OneParticle(const std::string& law = "linear", const std::string& rate = "cell") {
+    const Scene scene =
+        test::scene_from(R"(
 kind = "sph"
 t_end = 1e-3
 [sph]
@@ -56,7 +64,7 @@ p_initial = 1.519875e7
 [eos]
 closure = "three_stage"
 )",
-                                         {"bubble.stage3_law=" + law});
+                         {"bubble.stage3_law=" + law, "bubble.stage3_rate=" + rate});
     settings = GasPhaseSettings::from_scene(scene);
     closure = std::make_unique<ThreeStageClosure>(settings);
     gas = std::make_unique<GasPhaseOperator>(settings, *closure, hydro);
@@ -70,6 +78,7 @@ closure = "three_stage"
     gas->initialise(0.0);
     hydro.rho[0] = ikw_initial_density(settings.ikw);
     hydro.m[0] = hydro.rho[0] * 5e-5;
+    hydro.x[0] = 2.5e-5;
   }
   double field(const char* f) const { return store.data(f)[0]; }
   void set(const char* f, double v) { store.data(f)[0] = v; }
@@ -98,10 +107,10 @@ std::vector<std::string> split(const std::string& row) {
   return out;
 }
 
-/// The rate stage 3 freezes when the particle separates at t_sep after a K rate that decays
-/// as its neighbours recede, rate(t) = r0 exp(-t / T), stepped with dt.
+/// The filtered rate stage 3 freezes when the particle separates at t_sep after a K rate that
+/// decays as its neighbours recede, rate(t) = r0 exp(-t / T), stepped with dt.
 double frozen_rate(double dt) {
-  OneParticle p;
+  OneParticle p("linear", "continuity");
   p.set("stage", stage_foam);
   const double rho0 = p.settings.ikw.liquid.rho0;
   p.hydro.rho[0] = rho0 * (1.0 - 0.25);
@@ -116,8 +125,7 @@ double frozen_rate(double dt) {
 
 }  // namespace
 
-TEST_CASE("stage 1 to 2 at K_switch: K nearly continuous, the pressure jump recorded",
-          "[stages]") {
+TEST_CASE("stage 1 to 2 at K_switch: K nearly continuous, the pressure jump recorded", "[stages]") {
   OneParticle p;
   // Grow the bubble until K(R) passes K_switch (0.2) in a liquid in slight tension (rho_l a
   // little below rho0, as where the seed scene's particles switch).
@@ -141,15 +149,18 @@ TEST_CASE("stage 1 to 2 at K_switch: K nearly continuous, the pressure jump reco
   CHECK(std::abs(K_after - K_before) < 1e-3);
   // p_void = the particle's gas, polytropic from its initial state: p_g0 (K0 rho / (rho1 K))^gamma.
   const double rho1 = ikw_initial_density(p.settings.ikw);
-  CHECK(p_after == Approx(p.settings.ikw.p1 * std::pow(1e-4 * p.hydro.rho[0] / (rho1 * K_after), 1.4))
-                       .epsilon(1e-9));
+  CHECK(p_after ==
+        Approx(p.settings.ikw.p1 * std::pow(1e-4 * p.hydro.rho[0] / (rho1 * K_after), 1.4))
+            .epsilon(1e-9));
   // and that is the gas pressure the bubble had at the switch (the same gas, the same law), to
   // gamma times the relative jump of K
   CHECK(p_after == Approx(sys.gas_pressure(R_switch)).epsilon(2e-3));
 }
 
-TEST_CASE("stage 2 to 3 when the last neighbour leaves; the rate does not depend on the step",
-          "[stages]") {
+TEST_CASE(
+    "stage 2 to 3 when the last neighbour leaves; the filtered continuity rate does not depend on "
+    "the step",
+    "[stages]") {
   const double coarse = frozen_rate(2e-8), fine = frozen_rate(1e-8);
   std::cout << fmt::format("frozen stage-3 rate: {:.6e} 1/s at dt = 2e-8 s, {:.6e} at 1e-8 s\n",
                            coarse, fine);
@@ -160,7 +171,7 @@ TEST_CASE("stage 2 to 3 when the last neighbour leaves; the rate does not depend
 TEST_CASE("stage 3 follows its law as written, and returns to 2 when neighbours come back",
           "[stages]") {
   for (const std::string law : {"linear", "hyperbolic"}) {
-    OneParticle p(law);
+    OneParticle p(law, "continuity");
     p.set("stage", stage_foam);
     p.hydro.rho[0] = 1000.0 * (1.0 - 0.3);
     p.set("Kdot", 1e4);
@@ -186,7 +197,7 @@ TEST_CASE("stage 3 follows its law as written, and returns to 2 when neighbours 
       CHECK(p.field("K") == Approx(expected).epsilon(1e-13));
       CHECK(p.field("K") < 1.0);
     }
-    // The linear law has reached 1 by now (K3 + rate s = 0.3 + 0.74) and is held just below;
+    // The linear law has reached 1 by now (K3 + rate s = 0.3 + 0.73) and is held just below;
     // the hyperbolic one approaches 1 without reaching it.
     // A lone particle has nobody to signal to: its sound speed stays the liquid's, so that a K
     // near 1 (c_l / (1 - K) -> inf) does not stop the layer's clock.
@@ -202,4 +213,48 @@ TEST_CASE("stage 3 follows its law as written, and returns to 2 when neighbours 
     CHECK(p.field("stage") == stage_foam);
     CHECK(p.field("K") == Approx(0.3));
   }
+}
+
+TEST_CASE("the cell rate of K: the expansion between the nearest particles", "[stages]") {
+  // One particle next to the wall: its cell runs from its mirror image (-x, -v) to itself
+  // (it is the outermost), so dK/dt = (1 - K) (2 v) / (2 x), whatever the continuity rate.
+  OneParticle p;
+  p.hydro.rho[0] = 1000.0 * (1.0 - 0.25);
+  const IkwParticleSystem sys = p.closure->medium().at_density(p.hydro.rho[0]);
+  p.set("R", std::cbrt(0.2001 / sys.k_coef));
+  p.hydro.rate_[0] = -1000.0 * 3e4;
+  p.hydro.x[0] = 1e-4;
+  p.hydro.v[0] = 2.0;
+  p.gas->finish_step(1e-6);
+  REQUIRE(p.field("stage") == stage_foam);
+  CHECK(p.field("Kdot") == Approx(0.75 * 2.0 / 1e-4).epsilon(1e-12));
+  // Then filtered over rate_window: a steady cell rate passes unchanged.
+  for (int k = 2; k <= 10; ++k) p.gas->finish_step(k * 1e-6);
+  CHECK(p.field("Kdot") == Approx(0.75 * 2.0 / 1e-4).epsilon(1e-12));
+}
+
+TEST_CASE("the kinematic stage-3 rate of the seed layer does not depend on the step",
+          "[stages][scene]") {
+  // The seed layer at L/200 to 0.8 ms: after the reflection the particles at the wall go to
+  // stage 2 and separate, the one at the wall losing its last neighbour after about 0.54 ms.
+  // The rate it keeps is its cell's expansion (1 - K) dv/dx between its nearest particles,
+  // filtered over rate_window; halving the step must leave it within 5% (the issue's
+  // measure). The later separations further in are not compared: those particles, at a few
+  // tens of Pa, move almost force-free and whether and when each loses its last neighbour is
+  // sensitive to the step itself (docs/gas-concentration.md).
+  auto wall_particle = [](double cfl) {
+    ParticleSimulation sim(test::scene_from(test::seed_layer(0.05 / 200, 8e-4, "three_stage"),
+                                            {fmt::format("sph.cfl={}", cfl)}));
+    sim.run_quiet();
+    REQUIRE(sim.store().data("stage")[0] == stage_lone);
+    return std::pair{sim.store().data("Kdot")[0], sim.store().data("t3")[0]};
+  };
+  const auto [coarse, t_coarse] = wall_particle(0.3);
+  const auto [fine, t_fine] = wall_particle(0.15);
+  std::cout << fmt::format(
+      "particle 0 alone at {:.4e} s, rate {:.5e} 1/s (cfl 0.3); at "
+      "{:.4e} s, {:.5e} 1/s (cfl 0.15)\n",
+      t_coarse, coarse, t_fine, fine);
+  CHECK(coarse > 0.0);
+  CHECK(coarse == Approx(fine).epsilon(0.05));
 }
