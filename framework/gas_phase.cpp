@@ -108,6 +108,16 @@ void ThreeStageClosure::evaluate_one(std::size_t i) {
     p_gas_[i] = sys.gas_pressure(R_[i]);
     return;
   }
+  if (stage_[i] == stage_foam && s_.p_void == VoidPressure::gas) {
+    // Model (1) with the particle's own gas: gas and liquid in equilibrium at one pressure,
+    // the liquid compressible, so that a foam struck by the returning layer stiffens into
+    // the liquid continuously (physics/three_stage.hpp).
+    const FoamState f = foam_equilibrium(t, void_gas_, rho, p_[i]);
+    K_[i] = f.K;
+    p_[i] = p_gas_[i] = f.p;
+    c_[i] = tait_sound_speed(t, rho / (1.0 - f.K)) / (1.0 - f.K);
+    return;
+  }
   if (stage_[i] == stage_foam) K_[i] = model1_concentration(rho, t.rho0);
   const double K = K_[i];
   if (K <= 0.0) {  // model (1) in compression: liquid

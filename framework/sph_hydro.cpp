@@ -116,12 +116,19 @@ class SphHydro final : public SphOperator {
     for (std::size_t i = 0; i < n_; ++i) cmax_ = std::max(cmax_, c_[i]);
     impulse_ = ambient_impulse_ = ambient_work_ = 0.0;
     have_rates_ = false;
+    mu_max_ = 0.0;
     stale_ = false;
   }
 
-  /// The CFL bound on the fastest signal speed, taken at the last midpoint state (it moves
-  /// by a fraction of a percent over a step).
-  double stable_step() const override { return s_.cfl * h_ / cmax_; }
+  /// The CFL bound with the artificial viscosity's share of the signal speed (Monaghan, Annu.
+  /// Rev. Astron. Astrophys. 30 (1992) 543): dt = cfl h / (c + 0.6 (alpha c +
+  /// beta max mu)), taken over the whole layer at the last midpoint state (it moves by a
+  /// fraction of a percent over a step). The viscous term is not optional: on the sound
+  /// speed alone at cfl 0.3 the separation of the particles near the wall in the seed scene
+  /// came out in a different order from the converged one (docs/sph-formulation.md).
+  double stable_step() const override {
+    return s_.cfl * h_ / (cmax_ + 0.6 * (av_.alpha * cmax_ + av_.beta * mu_max_));
+  }
 
   /// The steps leave p (and summation density) at the midpoint state, which is all the
   /// dynamics needs; bring them to the end state before anyone reads the fields.
@@ -393,7 +400,9 @@ class SphHydro final : public SphOperator {
     double* __restrict acc = acc_.data();
     double* __restrict drho_out = drho_.data();
     int* __restrict count_out = neighbours_.data();
-#pragma omp parallel for num_threads(s_.threads) schedule(static)
+    const double eps_h2 = av_.eps * h_ * h_;
+    double mu_max = 0.0;
+#pragma omp parallel for num_threads(s_.threads) schedule(static) reduction(max : mu_max)
     for (std::size_t i = 0; i < n; ++i) {
       double a[D] = {};
       double drho = 0.0;
@@ -412,6 +421,11 @@ class SphHydro final : public SphOperator {
         double dv[D];
         for (int k = 0; k < D; ++k) dv[k] = vi[k] - v[k * n + j];
         interact<Momentum, Continuity>(si, dx, dv, r2, m[j], rho[j], pr2[j], c[j], a, drho);
+        if constexpr (Momentum) {
+          double v_dot_r = 0.0;
+          for (int k = 0; k < D; ++k) v_dot_r += dv[k] * dx[k];
+          if (v_dot_r < 0.0) mu_max = std::max(mu_max, -h_ * v_dot_r / (r2 + eps_h2));
+        }
       });
       if constexpr (Momentum) {
         for (int k = 0; k < D; ++k) acc[k * n + i] = a[k];
@@ -419,6 +433,7 @@ class SphHydro final : public SphOperator {
       }
       if constexpr (Continuity) drho_out[i] = drho;
     }
+    if constexpr (Momentum) mu_max_ = mu_max;
     if (wall_) wall_sweep<Momentum, Continuity>(cells);
     if constexpr (Momentum)
       if (outer_only_) outer_surface_sweep(cells);
@@ -568,7 +583,7 @@ class SphHydro final : public SphOperator {
          grad_const_ = 1.0;
   bool summation_ = false, verlet_ = false, wall_ = true, have_rates_ = false;
   bool stale_ = false, invalid_ = false;
-  double cmax_ = 0.0;
+  double cmax_ = 0.0, mu_max_ = 0.0;  ///< fastest sound speed; largest viscous mu, m/s
   double impulse_ = 0.0, wall_force_ = 0.0, ambient_impulse_ = 0.0, ambient_force_ = 0.0;
   double ambient_work_ = 0.0, ambient_power_ = 0.0;
   bool outer_only_ = false;

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "physics/host_device.hpp"
+#include "physics/tait.hpp"
 
 namespace bubbly {
 
@@ -38,6 +39,56 @@ BUBBLY_HD inline double void_gas_pressure(const VoidGas& g, double K, double rho
 BUBBLY_HD inline double cell_concentration_rate(double K, double x_lo, double v_lo, double x_hi,
                                                 double v_hi) {
   return (1.0 - K) * (v_hi - v_lo) / (x_hi - x_lo);
+}
+
+/// Model (1) with the particle's own gas, the liquid compressible: gas and liquid at one
+/// pressure p (model (1)'s premise), the gas polytropic from its initial state (VoidGas) and the
+/// liquid on the Tait law, so the mixture's specific volume is
+///     1/rho = 1/rho_l(p) + (K0/rho1) (p_g0/p)^(1/gamma)
+/// (the mass of the gas neglected, as everywhere in the IKW model) and K = rho (K0/rho1)
+/// (p_g0/p)^(1/gamma). Where the gas has expanded (p << p_ref) rho_l(p) is rho0 to 1e-5 and this
+/// is the seed's model (1) with p_void = p_g(K). Where the gas is compressed back (a returning
+/// layer striking the foam) it stays a mixture that stiffens continuously into the liquid,
+/// whereas model (1) with rho_l = rho0 would give a gas pressure growing without bound as
+/// rho -> rho0 and then the liquid's p_ref at rho0: a pressure that falls as the density rises,
+/// which no step size survives. p is the root of a monotonic function, found by Newton's method
+/// in log p safeguarded by bisection, from the guess p_start (the particle's last pressure).
+struct FoamState {
+  double p;  ///< common pressure of gas and liquid, Pa
+  double K;  ///< gas volume fraction
+};
+
+BUBBLY_HD inline FoamState foam_equilibrium(const Tait& t, const VoidGas& g, double rho,
+                                            double p_start) {
+  const double a = g.K0 / g.rho1, inv_gamma = 1.0 / g.gamma, v = 1.0 / rho;
+  // f(s) = 1/rho_l(p) + a (p_g0/p)^(1/gamma) - v with s = log p, decreasing in s.
+  auto f = [&](double s, double& dfds) {
+    const double p = std::exp(s);
+    const double rho_l = tait_density(t, p), c_l = tait_sound_speed(t, rho_l);
+    const double gas = a * std::pow(g.p_g0 / p, inv_gamma);
+    dfds = -p / (rho_l * rho_l * c_l * c_l) - inv_gamma * gas;
+    return 1.0 / rho_l + gas - v;
+  };
+  // The liquid's tension limit p_ref - B < 0 is never reached: p > 0 throughout.
+  double lo = std::log(1e-6), hi = std::log(1e12);
+  double s = p_start > 1e-6 && p_start < 1e12 ? std::log(p_start) : std::log(g.p_g0);
+  for (int k = 0; k < 200; ++k) {
+    double d;
+    const double fs = f(s, d);
+    if (fs > 0.0)
+      lo = s;
+    else
+      hi = s;
+    double next = s - fs / d;
+    if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+    if (std::abs(next - s) < 1e-14 || hi - lo < 1e-14) {
+      s = next;
+      break;
+    }
+    s = next;
+  }
+  const double p = std::exp(s);
+  return {p, rho * a * std::pow(g.p_g0 / p, inv_gamma)};
 }
 
 /// Stage 3 laws: after the particle has lost its last neighbour, K grows "by inertia" from K3

@@ -140,18 +140,24 @@ TEST_CASE("stage 1 to 2 at K_switch: K nearly continuous, the pressure jump reco
   const auto row = split(e->rows[0]);
   const double K_before = std::stod(row[4]), K_after = std::stod(row[5]);
   const double p_after = std::stod(row[7]);
-  // model (1) takes the liquid at rho0: the jump in K is the liquid's own strain,
-  // (1 - K) (rho_l - rho0) / rho0 (here 1e-4; the seed scene's switches measure 4e-5).
+  // Model (1) with the particle's gas (p_void = gas): gas and liquid at one pressure, the gas
+  // polytropic from its initial state, p = p_g0 (K0 rho / (rho1 K))^gamma, the liquid on the
+  // Tait law at that pressure, K = 1 - rho / rho_l(p).
   CHECK(K_before == Approx(0.2001).epsilon(1e-9));
-  CHECK(K_after == Approx(1.0 - p.hydro.rho[0] / 1000.0).epsilon(1e-9));
-  const double rho_l = p.hydro.rho[0] / (1.0 - K_before);
-  CHECK(K_after - K_before == Approx((1.0 - K_before) * (rho_l - 1000.0) / 1000.0).epsilon(1e-6));
-  CHECK(std::abs(K_after - K_before) < 1e-3);
-  // p_void = the particle's gas, polytropic from its initial state: p_g0 (K0 rho / (rho1 K))^gamma.
   const double rho1 = ikw_initial_density(p.settings.ikw);
+  const Tait& tait = p.closure->medium().tait;
   CHECK(p_after ==
         Approx(p.settings.ikw.p1 * std::pow(1e-4 * p.hydro.rho[0] / (rho1 * K_after), 1.4))
             .epsilon(1e-9));
+  CHECK(K_after == Approx(1.0 - p.hydro.rho[0] / tait_density(tait, p_after)).epsilon(1e-9));
+  // At a few hundred Pa the liquid is at rho0 to 5e-5: this is the seed's model (1), K = 1 -
+  // rho/rho0, to that, and the jump in K is the liquid's strain at the switch, from rho_l to
+  // rho_l(p): (1 - K) (rho_l(p) - rho_l) / rho_l(p) (here -3.6e-5).
+  CHECK(std::abs(K_after - (1.0 - p.hydro.rho[0] / 1000.0)) < 5e-5);
+  const double rho_l = p.hydro.rho[0] / (1.0 - K_before);
+  const double rho_lp = tait_density(tait, p_after);
+  CHECK(K_after - K_before == Approx((1.0 - K_before) * (rho_lp - rho_l) / rho_lp).epsilon(1e-6));
+  CHECK(std::abs(K_after - K_before) < 1e-3);
   // and that is the gas pressure the bubble had at the switch (the same gas, the same law), to
   // gamma times the relative jump of K
   CHECK(p_after == Approx(sys.gas_pressure(R_switch)).epsilon(2e-3));
@@ -184,7 +190,7 @@ TEST_CASE("stage 3 follows its law as written, and returns to 2 when neighbours 
     p.gas->finish_step(t);
     REQUIRE(p.field("stage") == stage_lone);
     const double K3 = p.field("K"), rate = p.field("Kdot");
-    CHECK(K3 == Approx(0.3));
+    CHECK(K3 == Approx(0.3).margin(5e-5));  // model (1), the liquid at rho0 to 5e-5
     INFO(law);
     // Steps of uneven length: the law is evaluated from t3, not integrated.
     for (double dt : {1e-7, 3e-6, 2e-5, 5e-5}) {
@@ -211,7 +217,7 @@ TEST_CASE("stage 3 follows its law as written, and returns to 2 when neighbours 
     p.hydro.neighbours_[0] = 1;
     p.gas->finish_step(t);
     CHECK(p.field("stage") == stage_foam);
-    CHECK(p.field("K") == Approx(0.3));
+    CHECK(p.field("K") == Approx(0.3).margin(5e-5));
   }
 }
 
@@ -227,10 +233,12 @@ TEST_CASE("the cell rate of K: the expansion between the nearest particles", "[s
   p.hydro.v[0] = 2.0;
   p.gas->finish_step(1e-6);
   REQUIRE(p.field("stage") == stage_foam);
-  CHECK(p.field("Kdot") == Approx(0.75 * 2.0 / 1e-4).epsilon(1e-12));
+  const double K = p.field("K");
+  CHECK(K == Approx(0.25).margin(5e-5));
+  CHECK(p.field("Kdot") == Approx((1.0 - K) * 2.0 / 1e-4).epsilon(1e-12));
   // Then filtered over rate_window: a steady cell rate passes unchanged.
   for (int k = 2; k <= 10; ++k) p.gas->finish_step(k * 1e-6);
-  CHECK(p.field("Kdot") == Approx(0.75 * 2.0 / 1e-4).epsilon(1e-12));
+  CHECK(p.field("Kdot") == Approx((1.0 - K) * 2.0 / 1e-4).epsilon(1e-12));
 }
 
 TEST_CASE("the kinematic stage-3 rate of the seed layer does not depend on the step",
