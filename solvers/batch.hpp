@@ -24,6 +24,7 @@
 #include <utility>
 #include <vector>
 
+#include "solvers/batch_types.hpp"
 #include "solvers/cvode.hpp"
 #include "solvers/dopri5.hpp"
 #include "solvers/method.hpp"
@@ -32,26 +33,6 @@
 #include "solvers/rosenbrock.hpp"
 
 namespace bubbly::ode {
-
-struct BatchArrays {
-  double* y = nullptr;       ///< states, y[k * stride + i]
-  long stride = 0;           ///< distance between components (0: the batch's count)
-  double* h = nullptr;       ///< per-system step sizes, in/out (null: estimated every call)
-  Status* status = nullptr;  ///< per-system outcome, out (may be null)
-};
-
-struct Failure {
-  long index;          ///< system index in the batch
-  double t;            ///< time it reached
-  Status status;       ///< why it stopped
-  std::string detail;  ///< the solver's own message, if it gave one (CVODE)
-};
-
-struct BatchResult {
-  Stats stats;                    ///< summed over the batch
-  std::vector<Failure> failures;  ///< sorted by index
-  bool ok() const { return failures.empty(); }
-};
 
 /// SUNDIALS-style final statistics (CVodePrintAllStats' table layout).
 void print_stats(std::ostream& os, const Stats& s);
