@@ -41,7 +41,6 @@ add_library(bubbly_physics INTERFACE)
 target_include_directories(bubbly_physics INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 
 add_subdirectory(solvers)
-add_subdirectory(framework)
 if(BUBBLY_ENABLE_CUDA)
   if(NOT DEFINED CMAKE_CUDA_ARCHITECTURES)
     set(CMAKE_CUDA_ARCHITECTURES 90)  # H100 / H200
@@ -55,8 +54,9 @@ if(BUBBLY_ENABLE_CUDA)
     set(CMAKE_CUDA20_EXTENSION_COMPILE_OPTION "-std=c++20")
     list(APPEND CMAKE_CUDA_COMPILE_FEATURES cuda_std_20)
   endif()
-  add_subdirectory(gpu)
+  add_subdirectory(gpu)  # before framework/, which links it
 endif()
+add_subdirectory(framework)
 add_subdirectory(bench)
 add_subdirectory(app)
 
