@@ -7,3 +7,8 @@ target_link_libraries(bubbly_framework
   PUBLIC bubbly_physics bubbly_solvers tomlplusplus::tomlplusplus fmt::fmt
   PRIVATE bubbly_warnings HDF5::HDF5 nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 target_compile_definitions(bubbly_framework PUBLIC TOML_EXCEPTIONS=1)
+# backend = "cuda": the bubble batch on the GPU through gpu/ode_batch.hpp (host-only header).
+if(TARGET bubbly_gpu)
+  target_link_libraries(bubbly_framework PUBLIC bubbly_gpu)
+  target_compile_definitions(bubbly_framework PUBLIC BUBBLY_HAVE_CUDA=1)
+endif()

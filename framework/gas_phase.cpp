@@ -8,11 +8,14 @@
 #include "framework/closures.hpp"
 #include "framework/errors.hpp"
 #include "framework/integrator_keys.hpp"
+#include "framework/registry.hpp"
 #include "physics/rayleigh.hpp"
 #include "solvers/batch.hpp"
+#ifdef BUBBLY_HAVE_CUDA
+#include "gpu/ode_batch.hpp"
+#endif
 
 namespace bubbly {
-
 
 double void_pressure_from_scene(const Scene& scene) {
   const std::string v = scene.string("eos.p_void");
@@ -41,6 +44,16 @@ GasPhaseSettings GasPhaseSettings::from_scene(const Scene& scene) {
   s.tolerances = tolerances_from_scene<2>(scene, scale);
   s.control = step_control_from_scene(scene);
   s.threads = static_cast<int>(scene.integer("threads"));
+  s.cuda = cuda_backend(scene);
+  if (s.cuda && !ode::method_entry(s.method).device_safe)
+    scene.fail("integrator.integrator",
+               fmt::format("{} runs on the CPU only: with backend = \"cuda\" use one of the "
+                           "integrators that run on the GPU (dopri5, rosenbrock, rk4)",
+                           ode::method_name(s.method)));
+  if (s.cuda && s.frozen_pressure)
+    scene.fail("bubble.coupling",
+               "frozen_pressure runs on the CPU only (backend = \"cpu\"); the CUDA backend "
+               "integrates the frozen-density systems");
   return s;
 }
 
@@ -153,7 +166,18 @@ void ThreeStageClosure::sums(Sums& out) const {
 
 GasPhaseOperator::GasPhaseOperator(const GasPhaseSettings& s, ThreeStageClosure& closure,
                                    SphOperator& sph)
-    : s_(s), closure_(closure), sph_(sph) {}
+    : s_(s), closure_(closure), sph_(sph) {
+#ifdef BUBBLY_HAVE_CUDA
+  // At construction, so that a missing device stops the run before its first step.
+  if (s_.cuda) try {
+      gpu_ = std::make_unique<gpu::GpuBubbleBatch>();
+    } catch (const std::runtime_error& e) {
+      throw std::runtime_error(std::string("backend = \"cuda\": ") + e.what());
+    }
+#endif
+}
+
+GasPhaseOperator::~GasPhaseOperator() = default;
 
 std::vector<FieldUse> GasPhaseOperator::fields() const {
   return {{{"rho", "kg/m^3", 1, true, "mixture density"}, Access::read},
@@ -215,27 +239,7 @@ void GasPhaseOperator::advance(double t, double dt) {
       y_[static_cast<std::size_t>(m + k)] = Rdot_[i];
       hb_[static_cast<std::size_t>(k)] = h_[i];
     }
-    const IkwParticleSystem& medium = closure_.medium();
-    auto particle = [&](long k) { return batch_[static_cast<std::size_t>(k)]; };
-    const ode::BatchArrays arrays{y_.data(), 0, hb_.data(), status_.data()};
-    // frozen_density: the closed system of model.md §2, the liquid around the bubble
-    // compressed as it grows. frozen_pressure: the bubble sees the medium's pressure of the
-    // last step as a constant far-field pressure (a plain Rayleigh bubble), the looser
-    // coupling kept as the counter-example of docs/gas-concentration.md.
-    const ode::BatchResult r =
-        s_.frozen_pressure
-            ? ode::integrate_batch(
-                  s_.method,
-                  [&](long k) {
-                    const std::size_t i = particle(k);
-                    RayleighSystem b{medium.gas, 0.0, rho_[i] / (1.0 - K_[i]), {}};
-                    b.far.p_inf = p_[i];
-                    return b;
-                  },
-                  m, t, t + dt, arrays, s_.tolerances, s_.control, s_.threads)
-            : ode::integrate_batch(
-                  s_.method, [&](long k) { return medium.at_density(rho_[particle(k)]); }, m, t,
-                  t + dt, arrays, s_.tolerances, s_.control, s_.threads);
+    const ode::BatchResult r = integrate_bubbles(t, t + dt);
     stats_ += r.stats;
     if (!r.ok()) {
       const ode::Failure& f = r.failures.front();
@@ -257,6 +261,40 @@ void GasPhaseOperator::advance(double t, double dt) {
       K_[i] = s_.hyperbolic ? stage3_hyperbolic(K3_[i], Kdot_[i], since)
                             : stage3_linear(K3_[i], Kdot_[i], since, s_.k_cap);
     }
+}
+
+ode::BatchResult GasPhaseOperator::integrate_bubbles(double t0, double t1) {
+  const long m = static_cast<long>(batch_.size());
+  const IkwParticleSystem& medium = closure_.medium();
+  auto particle = [&](long k) { return batch_[static_cast<std::size_t>(k)]; };
+  const ode::BatchArrays arrays{y_.data(), 0, hb_.data(), status_.data()};
+  // frozen_pressure: the bubble sees the medium's pressure of the last step as a constant
+  // far-field pressure (a plain Rayleigh bubble), the looser coupling kept as the
+  // counter-example of docs/gas-concentration.md.
+  if (s_.frozen_pressure) {
+    return ode::integrate_batch(
+        s_.method,
+        [&](long k) {
+          const std::size_t i = particle(k);
+          RayleighSystem b{medium.gas, 0.0, rho_[i] / (1.0 - K_[i]), {}};
+          b.far.p_inf = p_[i];
+          return b;
+        },
+        m, t0, t1, arrays, s_.tolerances, s_.control, s_.threads);
+  }
+  // frozen_density: the closed system of model.md §2, the liquid around the bubble compressed
+  // as it grows; on the GPU the kernel builds each system from the medium and its density.
+#ifdef BUBBLY_HAVE_CUDA
+  if (gpu_) {
+    rho_batch_.resize(batch_.size());
+    for (long k = 0; k < m; ++k) rho_batch_[static_cast<std::size_t>(k)] = rho_[particle(k)];
+    return gpu_->integrate(s_.method, medium, rho_batch_.data(), m, t0, t1, arrays, s_.tolerances,
+                           s_.control);
+  }
+#endif
+  return ode::integrate_batch(
+      s_.method, [&](long k) { return medium.at_density(rho_[particle(k)]); }, m, t0, t1, arrays,
+      s_.tolerances, s_.control, s_.threads);
 }
 
 void GasPhaseOperator::switch_stage(std::size_t i, double to, double t) {

@@ -22,10 +22,15 @@
 #include "framework/sph_hydro.hpp"
 #include "physics/ikw_particle.hpp"
 #include "physics/three_stage.hpp"
+#include "solvers/batch_types.hpp"
 #include "solvers/method.hpp"
 #include "solvers/ode.hpp"
 
 namespace bubbly {
+
+namespace gpu {
+class GpuBubbleBatch;  // gpu/ode_batch.hpp, in builds with CUDA
+}
 
 enum class VoidPressure { gas, zero, ambient };
 
@@ -43,6 +48,7 @@ struct GasPhaseSettings {
   ode::Tolerances<2> tolerances{1e-8, {1e-13, 1e-5}};
   ode::StepControl control{};
   int threads = 1;
+  bool cuda = false;  ///< backend = "cuda": the stage-1 batch is integrated on the GPU
 
   static GasPhaseSettings from_scene(const Scene& scene);
 };
@@ -78,7 +84,9 @@ class ThreeStageClosure final : public Closure {
 
 class GasPhaseOperator final : public Operator {
  public:
+  /// With s.cuda, takes the GPU (throws std::runtime_error when there is none).
   GasPhaseOperator(const GasPhaseSettings& s, ThreeStageClosure& closure, SphOperator& sph);
+  ~GasPhaseOperator() override;
   std::string name() const override { return "gas.three_stage"; }
   std::vector<FieldUse> fields() const override;
   void bind(ParticleStore& store) override;
@@ -92,6 +100,8 @@ class GasPhaseOperator final : public Operator {
 
  private:
   void switch_stage(std::size_t i, double to, double t);
+  /// The stage-1 batch (y_, hb_, status_ filled) over [t0, t1] with rho frozen.
+  ode::BatchResult integrate_bubbles(double t0, double t1);
   GasPhaseSettings s_;
   ThreeStageClosure& closure_;
   SphOperator& sph_;
@@ -104,6 +114,10 @@ class GasPhaseOperator final : public Operator {
   std::vector<std::size_t> batch_;
   std::vector<double> y_, hb_;
   std::vector<ode::Status> status_;
+#ifdef BUBBLY_HAVE_CUDA
+  std::vector<double> rho_batch_;             ///< the batch's frozen densities, packed
+  std::unique_ptr<gpu::GpuBubbleBatch> gpu_;  ///< device buffers, kept between steps
+#endif
   ode::Stats stats_{};
   EventTable stages_{"stages.csv", "t,particle,from,to,K_before,K_after,p_before,p_after", {}};
 };

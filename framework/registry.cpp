@@ -25,7 +25,10 @@ ModuleKeys run_keys() {
                             "interval of the time series (probes.csv); 0: t_end/100")
                   .at_least(0)
                   .fallback(0.0));
-  k.push_back(KeySpec::string("", "backend", {"cpu"}, "where the run executes")
+  k.push_back(KeySpec::string("", "backend", {"cpu", "cuda"},
+                              "where the run executes: cpu (OpenMP threads), or cuda: the "
+                              "bubbles' ODE batch of an SPH scene with bubbles on the GPU, the "
+                              "rest on the CPU (builds with CUDA only)")
                   .fallback(std::string("cpu")));
   k.push_back(KeySpec::integer("", "threads", "CPU threads (OpenMP)").at_least(1).fallback(1L));
   return m;
@@ -171,7 +174,23 @@ double series_interval(const Scene& scene) {
   return dt_out == 0.0 ? scene.real("t_end") / 100.0 : dt_out;
 }
 
+bool cuda_backend(const Scene& scene) {
+  if (scene.string("backend") != "cuda") return false;
+#ifndef BUBBLY_HAVE_CUDA
+  scene.fail("backend",
+             "this build has no CUDA backend (it needs nvcc at configure time and "
+             "BUBBLY_ENABLE_CUDA=ON)");
+#endif
+  // A backend that would leave the whole run on the CPU is refused rather than ignored.
+  if (scene.string("kind") != "sph" || scene.string("eos.closure") != "three_stage")
+    scene.fail("backend",
+               "the CUDA backend integrates the bubbles of SPH scenes (kind = \"sph\", "
+               "eos.closure = \"three_stage\"); this scene runs on the CPU only");
+  return true;
+}
+
 void validate_run_keys(const Scene& scene) {
+  cuda_backend(scene);
   const double t_end = scene.real("t_end");
   for (double t : scene.reals("times"))
     if (t > t_end)

@@ -51,6 +51,10 @@ Registry builtin_registry();
 /// The series interval `dt_out`, its 0 read as t_end / 100 (the key's declared meaning).
 double series_interval(const Scene& scene);
 
+/// Whether the scene asks for backend = "cuda"; refuses it (SceneError) where this build has no
+/// CUDA backend or the scene has nothing the GPU would run.
+bool cuda_backend(const Scene& scene);
+
 /// The checks that span several keys of the top-level table (times within t_end, ...).
 void validate_run_keys(const Scene& scene);
 
