@@ -1,0 +1,322 @@
+// The GPU bubble batch (gpu/ode_batch.hpp) against the CPU batch (solvers/batch.hpp). The
+// reference is the CPU integrator: the same single-system code, compiled by another compiler
+// for another processor with its own libm, run by another driver loop (OpenMP over systems
+// instead of one device thread per system). This binary links bubbly_gpu_nofma, the kernels
+// built without fused multiply-adds, so that fixed steps agree to round-off (see the test).
+// Every test that needs a device exits with 77 (ctest: skipped) where there is none.
+#include <algorithm>
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <iostream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "gpu/device.hpp"
+#include "gpu/ode_batch.hpp"
+#include "physics/ikw_particle.hpp"
+#include "solvers/batch.hpp"
+
+using namespace bubbly;
+using ode::Method;
+using ode::Status;
+
+namespace {
+
+void require_device() {
+  if (gpu::device_count() == 0) {
+    std::printf("no CUDA device: skipped\n");
+    std::exit(77);
+  }
+}
+
+const IkwParams params;
+const double rho1 = ikw_initial_density(params);
+const IkwParticleSystem medium = IkwParticleSystem::make(params, rho1);
+
+/// Frozen densities around the seed's: rho1 (lo ... lo + width), the bubbles growing below rho1
+/// and shrinking above it.
+std::vector<double> densities(long n, double lo = 0.99, double width = 0.015) {
+  std::vector<double> rho(static_cast<size_t>(n));
+  for (long i = 0; i < n; ++i)
+    rho[static_cast<size_t>(i)] =
+        rho1 * (lo + width * static_cast<double>(i) / static_cast<double>(std::max(1L, n - 1)));
+  return rho;
+}
+
+/// Every bubble at rest at R0: y = (R0 ..., 0 ...), stride n.
+std::vector<double> at_rest(long n) {
+  std::vector<double> y(static_cast<size_t>(2 * n), 0.0);
+  std::fill(y.begin(), y.begin() + n, params.R0);
+  return y;
+}
+
+struct Run {
+  std::vector<double> y, h;
+  std::vector<Status> status;
+  ode::BatchResult result;
+};
+
+Run on_cpu(Method m, const std::vector<double>& rho, double t1, const ode::Tolerances<2>& tol,
+           const ode::StepControl& ctl) {
+  const long n = static_cast<long>(rho.size());
+  Run r{at_rest(n), std::vector<double>(rho.size(), 0.0), std::vector<Status>(rho.size()), {}};
+  r.result = ode::integrate_batch(
+      m, [&](long i) { return medium.at_density(rho[static_cast<size_t>(i)]); }, n, 0.0, t1,
+      {r.y.data(), 0, r.h.data(), r.status.data()}, tol, ctl, 2);
+  return r;
+}
+
+Run on_gpu(gpu::GpuBubbleBatch& batch, Method m, const std::vector<double>& rho, double t1,
+           const ode::Tolerances<2>& tol, const ode::StepControl& ctl) {
+  const long n = static_cast<long>(rho.size());
+  Run r{at_rest(n), std::vector<double>(rho.size(), 0.0), {}, {}};
+  r.status.assign(rho.size(), Status::solver_error);  // every entry must be written
+  r.result = batch.integrate(m, medium, rho.data(), n, 0.0, t1,
+                             {r.y.data(), 0, r.h.data(), r.status.data()}, tol, ctl);
+  return r;
+}
+
+/// Largest difference between two runs: R relative per system, R' relative to the largest
+/// |R'| of the batch (it passes through zero).
+struct Difference {
+  double R = 0.0, Rdot = 0.0;
+};
+Difference difference(const Run& a, const Run& b, const std::vector<long>& skip = {}) {
+  const long n = static_cast<long>(a.h.size());
+  double vmax = 0.0;
+  for (long i = 0; i < n; ++i) vmax = std::max(vmax, std::fabs(b.y[static_cast<size_t>(n + i)]));
+  Difference d;
+  for (long i = 0; i < n; ++i) {
+    if (std::find(skip.begin(), skip.end(), i) != skip.end()) continue;
+    const auto k = static_cast<size_t>(i);
+    d.R = std::max(d.R, std::fabs(a.y[k] - b.y[k]) / std::fabs(b.y[k]));
+    d.Rdot = std::max(d.Rdot, std::fabs(a.y[k + n] - b.y[k + n]) / vmax);
+  }
+  return d;
+}
+
+ode::Tolerances<2> tolerances(double rtol) { return {rtol, {rtol * params.R0, rtol}}; }
+
+}  // namespace
+
+TEST_CASE("gpu: cvode is refused on the device, the header-only methods accepted", "[gpu][ode]") {
+  // No device needed: the check comes before any CUDA call.
+  CHECK_THROWS_AS(gpu::require_device_method(Method::cvode), std::invalid_argument);
+  try {
+    gpu::require_device_method(Method::cvode);
+  } catch (const std::invalid_argument& e) {
+    CHECK(std::string(e.what()).find("\"cvode\" runs on the CPU only") != std::string::npos);
+  }
+  for (Method m : {Method::dopri5, Method::rosenbrock, Method::rk4})
+    CHECK_NOTHROW(gpu::require_device_method(m));
+}
+
+TEST_CASE("gpu: fixed steps agree with the CPU batch to round-off", "[gpu][ode]") {
+  require_device();
+  gpu::GpuBubbleBatch batch;
+  std::printf("device: %s\n", gpu::describe_device(batch.device()).c_str());
+  // 1000 systems over 2 us (three ringing periods) in 1000 equal steps. Without fused
+  // multiply-adds on either side the two evaluate the same operations in the same order; what
+  // still differs is the device's exp and log against glibc's, by up to an ulp. The exponent
+  // -3 gamma log R (about 50) amplifies an ulp of log R to about 50 ulp of p_g; perturbing both
+  // exp and log by an ulp at random in two calls of three on the CPU (an upper bound on what a
+  // libm difference can do) moves these runs by at most 3e-13 in R, 1.2e-13 in R'.
+  const std::vector<double> rho = densities(1000);
+  const double t1 = 2e-6;
+  ode::StepControl ctl;
+  ctl.fixed_step = t1 / 1000;
+  for (Method m : {Method::dopri5, Method::rosenbrock, Method::rk4}) {
+    INFO(ode::method_name(m));
+    const Run cpu = on_cpu(m, rho, t1, tolerances(1e-6), ctl);
+    const Run gpu = on_gpu(batch, m, rho, t1, tolerances(1e-6), ctl);
+    REQUIRE(cpu.result.ok());
+    REQUIRE(gpu.result.ok());
+    const Difference d = difference(gpu, cpu);
+    std::printf("%s, fixed steps: largest difference GPU - CPU %.3g in R, %.3g in R'\n",
+                std::string(ode::method_name(m)).c_str(), d.R, d.Rdot);
+    CHECK(d.R <= 1e-12);
+    CHECK(d.Rdot <= 1e-12);
+    // The same steps and evaluations: the counters are exact.
+    CHECK(gpu.result.stats.steps == cpu.result.stats.steps);
+    CHECK(gpu.result.stats.rejected == 0);
+    CHECK(gpu.result.stats.rhs_evals == cpu.result.stats.rhs_evals);
+    CHECK(gpu.result.stats.jac_evals == cpu.result.stats.jac_evals);
+    CHECK(gpu.result.stats.lu_decompositions == cpu.result.stats.lu_decompositions);
+    CHECK(gpu.h == cpu.h);  // fixed steps leave h alone
+    CHECK(std::all_of(gpu.status.begin(), gpu.status.end(),
+                      [](Status s) { return s == Status::ok; }));
+  }
+}
+
+TEST_CASE("gpu: adaptive steps agree with the CPU batch within the integrator's accuracy",
+          "[gpu][ode]") {
+  require_device();
+  gpu::GpuBubbleBatch batch;
+  // 1000 systems over 10 us at rtol 1e-8, against the CPU batch at the same settings and a
+  // tight CPU reference (dopri5 at rtol 1e-12). Both integrate with the same controller, so they
+  // take the same steps unless an error estimate within round-off of 1 tips the other way;
+  // either way GPU and CPU must differ by less than the CPU's own global error.
+  const std::vector<double> rho = densities(1000);
+  const double t1 = 1e-5;
+  const Run ref = on_cpu(Method::dopri5, rho, t1, tolerances(1e-12), {});
+  REQUIRE(ref.result.ok());
+  for (Method m : {Method::dopri5, Method::rosenbrock}) {
+    INFO(ode::method_name(m));
+    const Run cpu = on_cpu(m, rho, t1, tolerances(1e-8), {});
+    const Run gpu = on_gpu(batch, m, rho, t1, tolerances(1e-8), {});
+    REQUIRE(cpu.result.ok());
+    REQUIRE(gpu.result.ok());
+    const Difference d = difference(gpu, cpu), e_cpu = difference(cpu, ref),
+                     e_gpu = difference(gpu, ref);
+    std::printf(
+        "%s, rtol 1e-8: GPU - CPU %.3g in R, %.3g in R'; error against the reference: CPU "
+        "%.3g, GPU %.3g in R\n",
+        std::string(ode::method_name(m)).c_str(), d.R, d.Rdot, e_cpu.R, e_gpu.R);
+    CHECK(d.R <= e_cpu.R);
+    CHECK(d.Rdot <= e_cpu.Rdot);
+    CHECK(e_gpu.R <= 1.01 * e_cpu.R);
+    const double steps = static_cast<double>(cpu.result.stats.steps);
+    CHECK(static_cast<double>(gpu.result.stats.steps) == Approx(steps).epsilon(1e-3));
+    CHECK(static_cast<double>(gpu.result.stats.rhs_evals) ==
+          Approx(static_cast<double>(cpu.result.stats.rhs_evals)).epsilon(1e-3));
+    // The step proposed for the next call, per system.
+    for (size_t i = 0; i < rho.size(); i += 97) CHECK(gpu.h[i] == Approx(cpu.h[i]).epsilon(1e-6));
+  }
+}
+
+TEST_CASE("gpu: failing systems are flagged with index, time and status, the others untouched",
+          "[gpu][ode]") {
+  require_device();
+  gpu::GpuBubbleBatch batch;
+  // 64 systems (two warps) near the seed's density, which need fewer than 1000 step attempts
+  // over 10 us at rtol 1e-6; with max_steps = 5000, three fail:
+  //   a bubble compressed by 10% rings too fast (dopri5 needs 4e4 attempts): too_many_steps;
+  //   a mixture at 1e-4 of the density puts the liquid in tension, the bubble grows, rebounds
+  //   and collapses to R ~ 6e-9 m at 0.43 us: step_size_underflow;
+  //   a NaN density: an inadmissible initial state, invalid_input at t = 0.
+  const long n = 64, compressed = 5, stretched = 37, broken = 50;
+  std::vector<double> rho = densities(n, 0.985, 0.01);
+  std::vector<double> healthy_rho = rho;
+  rho[compressed] = 1.1 * rho1;
+  rho[stretched] = 1e-4 * rho1;
+  rho[broken] = std::nan("");
+  ode::StepControl ctl;
+  ctl.max_steps = 5000;
+  const auto tol = tolerances(1e-6);
+  for (Method m : {Method::dopri5, Method::rosenbrock}) {
+    INFO(ode::method_name(m));
+    const Run cpu = on_cpu(m, rho, 1e-5, tol, ctl);
+    const Run gpu = on_gpu(batch, m, rho, 1e-5, tol, ctl);
+    std::printf("%s: the CPU batch's failures, then the GPU's\n",
+                std::string(ode::method_name(m)).c_str());
+    ode::print_failures(std::cout, cpu.result.failures);
+    ode::print_failures(std::cout, gpu.result.failures);
+    // The CPU decides which fail and why (rosenbrock runs out of steps on the stretched
+    // mixture instead).
+    REQUIRE(cpu.result.failures.size() >= 2);
+    REQUIRE(gpu.result.failures.size() == cpu.result.failures.size());
+    CHECK(gpu.result.stats.failures == cpu.result.stats.failures);
+    std::vector<long> failed;
+    for (size_t k = 0; k < cpu.result.failures.size(); ++k) {
+      const ode::Failure &c = cpu.result.failures[k], &g = gpu.result.failures[k];
+      failed.push_back(c.index);
+      CHECK(g.index == c.index);
+      CHECK(g.status == c.status);
+      CHECK(gpu.status[static_cast<size_t>(g.index)] == c.status);
+      CHECK(g.t == Approx(c.t).epsilon(1e-6).margin(1e-15));
+    }
+    CHECK(std::find(failed.begin(), failed.end(), compressed) != failed.end());
+    CHECK(std::find(failed.begin(), failed.end(), broken) != failed.end());
+    CHECK(gpu.status[broken] == Status::invalid_input);
+    CHECK(gpu.status[compressed] == Status::too_many_steps);
+    // The others: as if the failing systems were not there (each thread integrates its own
+    // system: bit for bit on the device) and within tolerance of the CPU.
+    for (long i : failed) healthy_rho[static_cast<size_t>(i)] = rho1 * 0.99;
+    const Run alone = on_gpu(batch, m, healthy_rho, 1e-5, tol, ctl);
+    REQUIRE(alone.result.ok());
+    for (long i = 0; i < n; ++i) {
+      if (std::find(failed.begin(), failed.end(), i) != failed.end()) continue;
+      const auto k = static_cast<size_t>(i);
+      CHECK(gpu.status[k] == Status::ok);
+      CHECK(gpu.y[k] == alone.y[k]);
+      CHECK(gpu.y[k + n] == alone.y[k + n]);
+      CHECK(gpu.h[k] == alone.h[k]);
+    }
+    const Difference d = difference(gpu, cpu, failed);
+    CHECK(d.R <= 1e-6);
+    CHECK(d.Rdot <= 1e-6);
+  }
+}
+
+TEST_CASE("gpu: layout, optional arrays and buffers kept between calls", "[gpu][ode]") {
+  require_device();
+  gpu::GpuBubbleBatch batch;
+  const long n = 300, stride = 307;
+  const std::vector<double> rho = densities(n);
+  const auto tol = tolerances(1e-7);
+  const double t1 = 2e-6;
+  const Run packed = on_gpu(batch, Method::dopri5, rho, t1, tol, {});
+  REQUIRE(packed.result.ok());
+  CHECK(batch.capacity() == n);
+  const gpu::BatchTiming& timing = batch.last_timing();
+  std::printf("300 systems: upload %.3g s, kernel %.3g s, download %.3g s\n", timing.upload,
+              timing.kernel, timing.download);
+  CHECK(timing.kernel > 0.0);
+
+  // A stride beyond the count leaves the padding alone; no status array is needed.
+  std::vector<double> y(2 * stride, -7.0), h(n, 0.0);
+  for (long i = 0; i < n; ++i) {
+    y[static_cast<size_t>(i)] = params.R0;
+    y[static_cast<size_t>(stride + i)] = 0.0;
+  }
+  auto r = batch.integrate(Method::dopri5, medium, rho.data(), n, 0.0, t1,
+                           {y.data(), stride, h.data(), nullptr}, tol, {});
+  REQUIRE(r.ok());
+  for (long i = 0; i < n; ++i) {
+    CHECK(y[static_cast<size_t>(i)] == packed.y[static_cast<size_t>(i)]);
+    CHECK(y[static_cast<size_t>(stride + i)] == packed.y[static_cast<size_t>(n + i)]);
+  }
+  for (long i = n; i < stride; ++i) {
+    CHECK(y[static_cast<size_t>(i)] == -7.0);
+    CHECK(y[static_cast<size_t>(stride + i)] == -7.0);
+  }
+  CHECK(r.stats.steps == packed.result.stats.steps);
+
+  // The step sizes carried into a second call are used (as on the CPU: fewer RHS evaluations
+  // than estimating a first step), and no h array means every system estimates its own.
+  std::vector<double> y2 = packed.y, h2 = packed.h;
+  r = batch.integrate(Method::dopri5, medium, rho.data(), n, t1, 2 * t1,
+                      {y2.data(), 0, h2.data(), nullptr}, tol, {});
+  REQUIRE(r.ok());
+  std::vector<double> y3 = packed.y;
+  const auto r3 = batch.integrate(Method::dopri5, medium, rho.data(), n, t1, 2 * t1,
+                                  {y3.data(), 0, nullptr, nullptr}, tol, {});
+  REQUIRE(r3.ok());
+  CHECK(r.stats.rhs_evals < r3.stats.rhs_evals);
+  std::vector<double> yc = packed.y, hc = packed.h;
+  const auto rc = ode::integrate_batch(
+      Method::dopri5, [&](long i) { return medium.at_density(rho[static_cast<size_t>(i)]); }, n, t1,
+      2 * t1, {yc.data(), 0, hc.data(), nullptr}, tol, {}, 1);
+  CHECK(static_cast<double>(r.stats.steps) ==
+        Approx(static_cast<double>(rc.stats.steps)).epsilon(1e-3));
+
+  // A smaller batch reuses the buffers; a larger one grows them. The first systems give the
+  // same answer whatever the batch around them.
+  const std::vector<double> few(rho.begin(), rho.begin() + 50);
+  const Run small = on_gpu(batch, Method::dopri5, few, t1, tol, {});
+  CHECK(batch.capacity() == n);
+  for (size_t i = 0; i < 50; ++i) {
+    CHECK(small.y[i] == packed.y[i]);
+    CHECK(small.y[50 + i] == packed.y[static_cast<size_t>(n) + i]);
+  }
+  const Run large = on_gpu(batch, Method::dopri5, densities(1000), t1, tol, {});
+  REQUIRE(large.result.ok());
+  CHECK(batch.capacity() == 1000);
+
+  // An empty batch does nothing; cvode is refused before any copy.
+  CHECK(batch.integrate(Method::dopri5, medium, nullptr, 0, 0.0, t1, {}, tol, {}).ok());
+  CHECK_THROWS_AS(on_gpu(batch, Method::cvode, few, t1, tol, {}), std::invalid_argument);
+}
