@@ -67,6 +67,7 @@ int run_bench(const std::string& suite, [[maybe_unused]] long systems,
   } else if (suite == "ode") {
 #ifdef BUBBLY_HAVE_ODE_BENCH
     register_ode_benchmarks(systems);
+    register_gpu_ode_benchmarks();
 #else
     log.error("this build has no ODE benchmarks");
     return 1;

@@ -3,3 +3,9 @@
 add_library(bubbly_bench_ode STATIC ode.cpp)
 target_link_libraries(bubbly_bench_ode PUBLIC bubbly_solvers benchmark::benchmark
                                        PRIVATE bubbly_warnings)
+if(TARGET bubbly_gpu)
+  target_sources(bubbly_bench_ode PRIVATE ode_gpu.cpp)
+  target_link_libraries(bubbly_bench_ode PRIVATE bubbly_gpu)
+else()
+  target_sources(bubbly_bench_ode PRIVATE ode_no_gpu.cpp)
+endif()

@@ -33,10 +33,8 @@ struct OdeBatch {
   explicit OdeBatch(long n) {
     const double rho0 = ikw_initial_density(params);
     systems.reserve(static_cast<size_t>(n));
-    for (long i = 0; i < n; ++i) {
-      const double f = n > 1 ? static_cast<double>(i) / static_cast<double>(n - 1) : 0.5;
-      systems.push_back(IkwParticleSystem::make(params, rho0 * (1.0 - 0.005 - 0.01 * f)));
-    }
+    for (long i = 0; i < n; ++i)
+      systems.push_back(IkwParticleSystem::make(params, ode_bench_density(rho0, i, n)));
     const long m = std::min(n, reference_sample);
     for (long k = 0; k < m; ++k) sample.push_back(m > 1 ? k * (n - 1) / (m - 1) : 0);
   }
