@@ -3,7 +3,8 @@
 set(_bubbly_gpu_sources device.cu ode_batch.cu)
 set(_bubbly_gpu_warnings
   $<$<COMPILE_LANGUAGE:CUDA>:-Xcompiler=-Wall,-Wextra>
-  $<$<AND:$<COMPILE_LANGUAGE:CUDA>,$<BOOL:${BUBBLY_WARNINGS_AS_ERRORS}>>:-Werror=all-warnings>)
+  $<$<AND:$<COMPILE_LANGUAGE:CUDA>,$<BOOL:${BUBBLY_WARNINGS_AS_ERRORS}>>:-Werror=all-warnings>
+  $<$<AND:$<COMPILE_LANGUAGE:CUDA>,$<BOOL:${BUBBLY_WARNINGS_AS_ERRORS}>>:-Xcompiler=-Werror>)
 
 add_library(bubbly_gpu STATIC ${_bubbly_gpu_sources})
 target_link_libraries(bubbly_gpu PUBLIC bubbly_physics bubbly_solvers)
