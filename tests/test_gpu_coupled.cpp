@@ -82,7 +82,8 @@ TEST_CASE("gpu: the coupled seed layer with backend = cuda agrees with the CPU r
   ParticleSimulation cpu(seed_scene("cpu")), gpu(seed_scene("cuda"));
   cpu.run_quiet();
   gpu.run_quiet();
-  REQUIRE(gpu.scheduler().steps() == cpu.scheduler().steps());
+  // Both end at t_end; their step counts may differ only if round-off tips the last step.
+  REQUIRE(gpu.scheduler().time() == cpu.scheduler().time());
   const std::size_t n = cpu.store().size();
   const double *R_c = cpu.store().data("R"), *R_g = gpu.store().data("R");
   const double *p_c = cpu.store().data("p"), *p_g = gpu.store().data("p");
@@ -95,9 +96,9 @@ TEST_CASE("gpu: the coupled seed layer with backend = cuda agrees with the CPU r
     R_max = std::max(R_max, R_c[i]);
   }
   std::printf(
-      "%zu particles, %ld steps: largest R %.4g m; GPU - CPU: %.3g in R (relative), "
+      "%zu particles, %ld steps (CPU %ld): largest R %.4g m; GPU - CPU: %.3g in R (relative), "
       "%.3g in p (relative to p1), %.3g m/s in v\n",
-      n, gpu.scheduler().steps(), R_max, dR, dp, dv);
+      n, gpu.scheduler().steps(), cpu.scheduler().steps(), R_max, dR, dp, dv);
   // The wave has reached the bubbles near the free boundary: they have grown.
   CHECK(R_max > 2.0 * 5e-6);
   // The same integrator with the same controller on both: they differ by round-off unless a
