@@ -60,10 +60,12 @@ TEST_CASE("gpu: backend = cuda is refused where the GPU would run nothing", "[gp
   CHECK(refusal(seed_scene("cuda")).empty());
 }
 
-TEST_CASE("gpu: without a device, backend = cuda stops with a clear message", "[gpu][scene]") {
+TEST_CASE("gpu: backend = cuda takes the device, or stops with a clear message without one",
+          "[gpu][scene]") {
+  // Either way a check, rather than a skip: this binary is also run whole on the device.
   if (gpu::device_count() > 0) {
-    std::printf("a CUDA device is present: skipped\n");
-    std::exit(77);
+    CHECK_NOTHROW(ParticleSimulation(seed_scene("cuda")));
+    return;
   }
   try {
     ParticleSimulation sim(seed_scene("cuda"));
