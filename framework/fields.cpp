@@ -37,6 +37,7 @@ void ParticleStore::declare(const std::string& module, const std::vector<FieldUs
       f->writers.push_back(module);
       if (f->spec.meaning.empty()) f->spec.meaning = u.spec.meaning;
       f->spec.output = f->spec.output || u.spec.output;
+      f->spec.vector = f->spec.vector || u.spec.vector;  // the writer knows what it holds
     } else {
       f->readers.push_back(module);
     }

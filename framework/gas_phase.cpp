@@ -199,8 +199,8 @@ std::vector<FieldUse> GasPhaseOperator::fields() const {
   return {
       {{"rho", "kg/m^3", 1, true, "mixture density"}, Access::read},
       {{"p", "Pa", 1, true, "pressure of the medium (absolute)"}, Access::read},
-      {{"x", "m", 1, true, "position"}, Access::read},
-      {{"v", "m/s", 1, true, "velocity"}, Access::read},
+      {{"x", "m", 1, true, "position", true}, Access::read},
+      {{"v", "m/s", 1, true, "velocity", true}, Access::read},
       {{"R", "m", 1, true, "bubble radius"}, Access::write},
       {{"Rdot", "m/s", 1, true, "bubble wall velocity"}, Access::write},
       {{"stage", "", 1, true, "stage of the gas-concentration scheme (1, 2, 3)"}, Access::write},
