@@ -19,15 +19,15 @@ double void_pressure_from_scene(const Scene& scene) {
   return v == "ambient" ? scene.real("sph.p_ambient") : 0.0;
 }
 
-GasPhaseSettings GasPhaseSettings::from_scene(const Scene& scene) {
+GasPhaseSettings GasPhaseSettings::from_scene(const Scene& scene, const std::string& layer) {
   GasPhaseSettings s;
   const Tait t = tait_from_scene(scene);
   s.ikw.liquid = {t.p_ref, t.rho0, t.c0, t.n};
-  s.ikw.p1 = scene.real("sph.p_initial");
+  s.ikw.p1 = scene.real(layer + ".p_initial");
   s.ikw.K0 = scene.real("bubble.K0");
   s.ikw.R0 = scene.real("bubble.R0");
   s.ikw.gamma = scene.real("bubble.gamma");
-  s.p_ambient = scene.real("sph.p_ambient");
+  s.p_ambient = scene.real(layer + ".p_ambient");
   s.K_switch = scene.real("bubble.K_switch");
   s.Rdot0 = scene.real("bubble.Rdot0");
   s.frozen_pressure = scene.string("bubble.coupling") == "frozen_pressure";
@@ -198,58 +198,62 @@ void GasPhaseOperator::initialise(double t0) {
   t_last_ = t0;
 }
 
-void GasPhaseOperator::advance(double t, double dt) {
-  // The bubble step: each stage-1 particle's closed (R, R') system with rho frozen at its
-  // value now, over the whole step, sub-stepping on its own (model.md §2).
+ode::Stats BubbleBatch::advance(const GasPhaseSettings& s, const IkwParticleSystem& medium,
+                                std::size_t n, const Fields& f, double t, double dt) {
+  // Each stage-1 element's closed (R, R') system with rho frozen at its value now, over the
+  // whole step, sub-stepping on its own (model.md §2).
   batch_.clear();
-  for (std::size_t i = 0; i < n_; ++i)
-    if (stage_[i] == stage_bubbly) batch_.push_back(i);
+  for (std::size_t i = 0; i < n; ++i)
+    if (f.stage[i] == stage_bubbly) batch_.push_back(i);
   const long m = static_cast<long>(batch_.size());
-  if (m > 0) {
-    y_.resize(2 * batch_.size());
-    hb_.resize(batch_.size());
-    status_.resize(batch_.size());
-    for (long k = 0; k < m; ++k) {
-      const std::size_t i = batch_[static_cast<std::size_t>(k)];
-      y_[static_cast<std::size_t>(k)] = R_[i];
-      y_[static_cast<std::size_t>(m + k)] = Rdot_[i];
-      hb_[static_cast<std::size_t>(k)] = h_[i];
-    }
-    const IkwParticleSystem& medium = closure_.medium();
-    auto particle = [&](long k) { return batch_[static_cast<std::size_t>(k)]; };
-    const ode::BatchArrays arrays{y_.data(), 0, hb_.data(), status_.data()};
-    // frozen_density: the closed system of model.md §2, the liquid around the bubble
-    // compressed as it grows. frozen_pressure: the bubble sees the medium's pressure of the
-    // last step as a constant far-field pressure (a plain Rayleigh bubble), the looser
-    // coupling kept as the counter-example of docs/gas-concentration.md.
-    const ode::BatchResult r =
-        s_.frozen_pressure
-            ? ode::integrate_batch(
-                  s_.method,
-                  [&](long k) {
-                    const std::size_t i = particle(k);
-                    RayleighSystem b{medium.gas, 0.0, rho_[i] / (1.0 - K_[i]), {}};
-                    b.far.p_inf = p_[i];
-                    return b;
-                  },
-                  m, t, t + dt, arrays, s_.tolerances, s_.control, s_.threads)
-            : ode::integrate_batch(
-                  s_.method, [&](long k) { return medium.at_density(rho_[particle(k)]); }, m, t,
-                  t + dt, arrays, s_.tolerances, s_.control, s_.threads);
-    stats_ += r.stats;
-    if (!r.ok()) {
-      const ode::Failure& f = r.failures.front();
-      throw RunFailure({static_cast<long>(batch_[static_cast<std::size_t>(f.index)]), f.t, "R",
-                        std::string("bubble integrator: ") + ode::status_text(f.status) +
-                            (f.detail.empty() ? "" : " (" + f.detail + ")")});
-    }
-    for (long k = 0; k < m; ++k) {
-      const std::size_t i = batch_[static_cast<std::size_t>(k)];
-      R_[i] = y_[static_cast<std::size_t>(k)];
-      Rdot_[i] = y_[static_cast<std::size_t>(m + k)];
-      h_[i] = hb_[static_cast<std::size_t>(k)];
-    }
+  if (m == 0) return {};
+  y_.resize(2 * batch_.size());
+  hb_.resize(batch_.size());
+  status_.resize(batch_.size());
+  for (long k = 0; k < m; ++k) {
+    const std::size_t i = batch_[static_cast<std::size_t>(k)];
+    y_[static_cast<std::size_t>(k)] = f.R[i];
+    y_[static_cast<std::size_t>(m + k)] = f.Rdot[i];
+    hb_[static_cast<std::size_t>(k)] = f.h[i];
   }
+  auto element = [&](long k) { return batch_[static_cast<std::size_t>(k)]; };
+  const ode::BatchArrays arrays{y_.data(), 0, hb_.data(), status_.data()};
+  // frozen_density: the closed system of model.md §2, the liquid around the bubble
+  // compressed as it grows. frozen_pressure: the bubble sees the medium's pressure of the
+  // last step as a constant far-field pressure (a plain Rayleigh bubble), the looser
+  // coupling kept as the counter-example of docs/gas-concentration.md.
+  const ode::BatchResult r =
+      s.frozen_pressure
+          ? ode::integrate_batch(
+                s.method,
+                [&](long k) {
+                  const std::size_t i = element(k);
+                  RayleighSystem b{medium.gas, 0.0, f.rho[i] / (1.0 - f.K[i]), {}};
+                  b.far.p_inf = f.p[i];
+                  return b;
+                },
+                m, t, t + dt, arrays, s.tolerances, s.control, s.threads)
+          : ode::integrate_batch(
+                s.method, [&](long k) { return medium.at_density(f.rho[element(k)]); }, m, t,
+                t + dt, arrays, s.tolerances, s.control, s.threads);
+  if (!r.ok()) {
+    const ode::Failure& fail = r.failures.front();
+    throw RunFailure({static_cast<long>(batch_[static_cast<std::size_t>(fail.index)]), fail.t, "R",
+                      std::string("bubble integrator: ") + ode::status_text(fail.status) +
+                          (fail.detail.empty() ? "" : " (" + fail.detail + ")")});
+  }
+  for (long k = 0; k < m; ++k) {
+    const std::size_t i = batch_[static_cast<std::size_t>(k)];
+    f.R[i] = y_[static_cast<std::size_t>(k)];
+    f.Rdot[i] = y_[static_cast<std::size_t>(m + k)];
+    f.h[i] = hb_[static_cast<std::size_t>(k)];
+  }
+  return r.stats;
+}
+
+void GasPhaseOperator::advance(double t, double dt) {
+  stats_ +=
+      bubbles_.advance(s_, closure_.medium(), n_, {rho_, p_, K_, stage_, R_, Rdot_, h_}, t, dt);
   // Stage 3: K by its law, exactly (not integrated), from the moment the stage began.
   for (std::size_t i = 0; i < n_; ++i)
     if (stage_[i] == stage_lone) {

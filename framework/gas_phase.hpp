@@ -44,7 +44,8 @@ struct GasPhaseSettings {
   ode::StepControl control{};
   int threads = 1;
 
-  static GasPhaseSettings from_scene(const Scene& scene);
+  /// `layer` is the table of the layer's keys (p_initial, p_ambient): "sph" or "grid".
+  static GasPhaseSettings from_scene(const Scene& scene, const std::string& layer = "sph");
 };
 
 /// Stages are stored in a double field (all fields are doubles); these are their values.
@@ -76,6 +77,28 @@ class ThreeStageClosure final : public Closure {
   double *p_ = nullptr, *c_ = nullptr, *K_ = nullptr, *p_gas_ = nullptr;
 };
 
+/// The stage-1 bubble step of a layer, whatever carries the bubbles (SPH particles, grid
+/// cells): each stage-1 element's closed (R, R') system, with its mixture density frozen (or,
+/// with bubble.coupling = "frozen_pressure", its pressure), integrated over [t, t + dt] by the
+/// scene's integrator in one batch, each element with its own step size carried between calls.
+/// A failed bubble ends the run: RunFailure names the element.
+class BubbleBatch {
+ public:
+  struct Fields {
+    const double *rho, *p, *K, *stage;
+    double *R, *Rdot, *h;
+  };
+  /// Statistics of this call.
+  ode::Stats advance(const GasPhaseSettings& s, const IkwParticleSystem& medium, std::size_t n,
+                     const Fields& f, double t, double dt);
+
+ private:
+  // The stage-1 elements and their states, kept between steps (no allocation per step).
+  std::vector<std::size_t> batch_;
+  std::vector<double> y_, hb_;
+  std::vector<ode::Status> status_;
+};
+
 class GasPhaseOperator final : public Operator {
  public:
   GasPhaseOperator(const GasPhaseSettings& s, ThreeStageClosure& closure, SphOperator& sph);
@@ -100,10 +123,7 @@ class GasPhaseOperator final : public Operator {
          *K3_ = nullptr, *t3_ = nullptr, *Kdot_ = nullptr, *h_ = nullptr, *p_ = nullptr;
   const double* rho_ = nullptr;
   double t_last_ = 0.0;
-  // Batch buffers of the stage-1 particles, kept between steps.
-  std::vector<std::size_t> batch_;
-  std::vector<double> y_, hb_;
-  std::vector<ode::Status> status_;
+  BubbleBatch bubbles_;
   ode::Stats stats_{};
   EventTable stages_{"stages.csv", "t,particle,from,to,K_before,K_after,p_before,p_after", {}};
 };
