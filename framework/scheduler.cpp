@@ -71,6 +71,10 @@ void Scheduler::run(double t0, Observer* observer) {
     if (t_ + dt >= target - 1e-9 * dt) {
       dt = target - t_;
       land = true;
+    } else if (s_.even_steps) {
+      // The fewest equal steps within the bound that end on the target; while the bound holds
+      // still, the next step divides what is left into one step fewer of the same size.
+      dt = (target - t_) / std::ceil((target - t_) / dt);
     } else if (t_ + 2.0 * dt > target) {
       dt = 0.5 * (target - t_);
     }

@@ -17,6 +17,11 @@ struct SchedulerSettings {
   long max_steps = -1;  ///< stop after this many steps (benchmarks); -1: until t_end
   double first_step_fraction = 1e-3;  ///< first step, as a fraction of the stable one
   double max_growth = 1.1;            ///< largest ratio of one step to the one before
+  /// Land on output times by dividing what is left of the interval into equal steps, rather
+  /// than shortening the last two: the steps then stay nearly constant. A scheme with no
+  /// damping of its shortest waves needs it (the grid, docs/grid-solver.md): a periodic
+  /// modulation of the step pumps energy into them.
+  bool even_steps = false;
 };
 
 class Observer {
