@@ -14,25 +14,24 @@ SchedulerSettings scheduler_settings(const Scene& scene) {
   return s;
 }
 
-namespace {
-
-std::vector<std::size_t> resolve_probes(const Scene& scene, std::size_t count, double spacing) {
+std::vector<std::size_t> resolve_probes(const Scene& scene, const std::string& key,
+                                        std::size_t count, double spacing) {
   std::vector<std::size_t> out;
-  const toml::node* n = scene.node("sph.probes");
+  const toml::node* n = scene.node(key);
   if (!n) return out;
   auto add = [&](const toml::node& e) {
     std::size_t index = 0;
     if (e.is_integer()) {
       const auto i = e.as_integer()->get();
       if (i < 0 || static_cast<std::size_t>(i) >= count)
-        scene.fail("sph.probes", fmt::format("particle index {} is outside 0..{}", i, count - 1));
+        scene.fail(key, fmt::format("particle index {} is outside 0..{}", i, count - 1));
       index = static_cast<std::size_t>(i);
     } else {
       // A position (m): the particle that starts nearest to it.
       const double x = e.as_floating_point()->get();
       const double k = std::floor(x / spacing);
       if (x < 0 || k >= static_cast<double>(count))
-        scene.fail("sph.probes", fmt::format("position {:g} m is outside the layer", x));
+        scene.fail(key, fmt::format("position {:g} m is outside the layer", x));
       index = static_cast<std::size_t>(k);
     }
     out.push_back(index);
@@ -43,8 +42,6 @@ std::vector<std::size_t> resolve_probes(const Scene& scene, std::size_t count, d
     add(*n);
   return out;
 }
-
-}  // namespace
 
 namespace {
 
@@ -77,7 +74,7 @@ ParticleSimulation::ParticleSimulation(const Scene& scene)
   // The gas phase first: the hydrodynamics' initial pressure reads its fields.
   for (Operator* op : operators()) op->initialise(0.0);
   scheduler_ = Scheduler(scheduler_settings(scene), operators());
-  probes_ = resolve_probes(scene, sph_->particle_count(), settings_.spacing);
+  probes_ = resolve_probes(scene, "sph.probes", sph_->particle_count(), settings_.spacing);
 }
 
 std::vector<Operator*> ParticleSimulation::operators() const {

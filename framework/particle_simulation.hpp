@@ -48,4 +48,10 @@ class ParticleSimulation final : public Simulation {
 
 SchedulerSettings scheduler_settings(const Scene& scene);
 
+/// The probes a layer scene asks for under `key` (a list, or one value): integers are element
+/// indices, numbers with a point initial positions (m), each taken as the element whose initial
+/// extent [k spacing, (k + 1) spacing) holds it.
+std::vector<std::size_t> resolve_probes(const Scene& scene, const std::string& key,
+                                        std::size_t count, double spacing);
+
 }  // namespace bubbly
