@@ -34,8 +34,10 @@ GasPhaseSettings GasPhaseSettings::from_scene(const Scene& scene, const std::str
   const std::string v = scene.string("eos.p_void");
   s.p_void = v == "gas" ? VoidPressure::gas : v == "ambient" ? VoidPressure::ambient
                                                              : VoidPressure::zero;
-  s.hyperbolic = scene.string("bubble.stage3_law") == "hyperbolic";
-  s.rate_window = scene.real("bubble.rate_window");
+  if (scene.is_active("bubble.stage3")) {  // a grid's cells never lose their neighbours
+    s.hyperbolic = scene.string("bubble.stage3_law") == "hyperbolic";
+    s.rate_window = scene.real("bubble.rate_window");
+  }
   s.method = integrator_from_scene(scene);
   const double scale[2] = {s.ikw.R0, 1.0};  // R in m, R' in m/s
   s.tolerances = tolerances_from_scene<2>(scene, scale);

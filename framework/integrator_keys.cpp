@@ -11,7 +11,7 @@ ModuleKeys integrator_module_keys() {
                "The per-particle bubble ODE integrator: method, tolerances, step limits "
                "(solvers/README.md).",
                {{{"", "kind", {"bubble"}}},
-                {{"", "kind", {"sph"}}, {"eos", "closure", {"three_stage"}}}},
+                {{"", "kind", {"sph", "grid"}}, {"eos", "closure", {"three_stage"}}}},
                {}};
   auto& k = m.keys;
   const std::string t = "integrator";

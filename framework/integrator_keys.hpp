@@ -1,8 +1,8 @@
 #pragma once
 // The `[integrator]` table: which per-particle ODE integrator a scene with bubbles uses, its
 // tolerances and step limits (design.md: `integrator`, `rtol`, `atol`). One declaration for
-// every scene kind that carries bubbles (0D bubble scenes, SPH scenes with bubbles), and the
-// helpers that turn the table into the solver layer's types, checked against the scene.
+// every scene kind that carries bubbles (0D bubble scenes, SPH and grid layers with bubbles), and
+// the helpers that turn the table into the solver layer's types, checked against the scene.
 #include <span>
 #include <vector>
 
@@ -12,7 +12,8 @@
 
 namespace bubbly {
 
-/// The keys, active when kind = "bubble", or kind = "sph" with eos.closure = "three_stage".
+/// The keys, active when kind = "bubble", or kind = "sph" or "grid" with eos.closure =
+/// "three_stage".
 ModuleKeys integrator_module_keys();
 
 /// `integrator.integrator` as a solver method.

@@ -2,8 +2,9 @@
 
 #include <fmt/format.h>
 
-#include "framework/integrator_keys.hpp"
 #include "framework/bubble_scene.hpp"
+#include "framework/grid_scene.hpp"
+#include "framework/integrator_keys.hpp"
 #include "framework/particle_simulation.hpp"
 
 namespace bubbly {
@@ -16,7 +17,9 @@ ModuleKeys run_keys() {
   auto& k = m.keys;
   k.push_back(KeySpec::string("", "name", {}, "scene name (empty: the file name without .toml)")
                   .fallback(std::string("")));
-  k.push_back(KeySpec::string("", "kind", {"sph", "bubble"}, "what the scene simulates"));
+  k.push_back(KeySpec::string("", "kind", {"sph", "bubble", "grid"},
+                              "what the scene simulates: a layer of SPH particles, bubbles alone "
+                              "(0D), or a layer on a 1D Lagrangian grid"));
   k.push_back(KeySpec::real("", "t_end", "s", "end time").above(0));
   k.push_back(KeySpec::real_list("", "times", "s", "snapshot times (written to snapshots.h5)")
                   .at_least(0)
@@ -91,8 +94,10 @@ ModuleKeys sph_keys() {
 }
 
 ModuleKeys eos_keys() {
-  ModuleKeys m{"eos", "Liquid equation of state (Tait, own reference state) and the closure.",
-               {{{"", "kind", {"sph"}}}}, {}};
+  ModuleKeys m{"eos",
+               "Liquid equation of state (Tait, own reference state) and the closure.",
+               {{{"", "kind", {"sph", "grid"}}}},
+               {}};
   auto& k = m.keys;
   k.push_back(KeySpec::string("eos", "closure", {"tait", "cutoff", "two_phase", "three_stage"},
                               "tait: single-phase Tait, tension allowed; cutoff: p = p_void "
@@ -117,8 +122,10 @@ ModuleKeys void_keys() {
 }
 
 ModuleKeys void_gas_keys() {
-  ModuleKeys m{"eos.void_gas", "Pressure of stages 2 and 3 of the three-stage scheme.",
-               {{{"", "kind", {"sph"}}, {"eos", "closure", {"three_stage"}}}}, {}};
+  ModuleKeys m{"eos.void_gas",
+               "Pressure of stages 2 and 3 of the three-stage scheme.",
+               {{{"", "kind", {"sph", "grid"}}, {"eos", "closure", {"three_stage"}}}},
+               {}};
   m.keys.push_back(KeySpec::string("eos", "p_void", {"gas", "zero", "ambient"},
                                    "pressure in stages 2-3: the particle's own gas expanding "
                                    "polytropically (continuous at the switch), 0, or p_ambient")
@@ -127,8 +134,10 @@ ModuleKeys void_gas_keys() {
 }
 
 ModuleKeys bubble_keys() {
-  ModuleKeys m{"bubble", "Bubbles carried by the liquid and the three-stage scheme for K.",
-               {{{"", "kind", {"sph"}}, {"eos", "closure", {"three_stage"}}}}, {}};
+  ModuleKeys m{"bubble",
+               "Bubbles carried by the liquid and the three-stage scheme for K.",
+               {{{"", "kind", {"sph", "grid"}}, {"eos", "closure", {"three_stage"}}}},
+               {}};
   auto& k = m.keys;
   const std::string t = "bubble";
   k.push_back(KeySpec::real(t, "K0", "", "initial gas concentration (volume fraction)")
@@ -152,6 +161,17 @@ ModuleKeys bubble_keys() {
                   .above(0)
                   .below(1)
                   .fallback(0.2));
+  return m;
+}
+
+ModuleKeys bubble_stage3_keys() {
+  ModuleKeys m{"bubble.stage3",
+               "Stage 3 of the three-stage scheme: K of a particle with no neighbours (SPH "
+               "only: a grid's cells always have theirs).",
+               {{{"", "kind", {"sph"}}, {"eos", "closure", {"three_stage"}}}},
+               {}};
+  auto& k = m.keys;
+  const std::string t = "bubble";
   k.push_back(KeySpec::string(t, "stage3_law", {"linear", "hyperbolic"},
                               "K beyond the no-neighbour limit: dK/dt held (the seed), or "
                               "1 - K ~ 1/(t - t*) with the same initial rate")
@@ -216,11 +236,13 @@ Registry builtin_registry() {
   r.declare(void_keys());
   r.declare(void_gas_keys());
   r.declare(bubble_keys());
+  r.declare(bubble_stage3_keys());
   r.declare(integrator_module_keys());
   r.add_kind("sph", [](const Scene& scene, const Log&) -> std::unique_ptr<Simulation> {
     return std::make_unique<ParticleSimulation>(scene);
   });
   register_bubble_scene(r);
+  register_grid_scene(r);
   return r;
 }
 

@@ -1,0 +1,186 @@
+#include "framework/grid_hydro.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "framework/errors.hpp"
+
+namespace bubbly {
+
+GridSettings GridSettings::from_scene(const Scene& scene) {
+  GridSettings s;
+  s.length = scene.real("grid.length");
+  s.cells = scene.integer("grid.cells");
+  s.cfl = scene.real("grid.cfl");
+  s.viscosity = {scene.real("grid.q_quadratic"), scene.real("grid.q_linear")};
+  s.p_initial = scene.real("grid.p_initial");
+  s.p_ambient = scene.real("grid.p_ambient");
+  s.splitting = scene.string("grid.splitting");
+  return s;
+}
+
+GridHydro::GridHydro(const GridSettings& s, Closure& closure)
+    : s_(s), closure_(closure), n_(static_cast<std::size_t>(s.cells)) {
+  xn_.assign(n_ + 1, 0.0);
+  un_.assign(n_ + 1, 0.0);
+  an_.assign(n_ + 1, 0.0);
+  mn_.assign(n_ + 1, 0.0);
+  xh_.assign(n_ + 1, 0.0);
+  uh_.assign(n_ + 1, 0.0);
+}
+
+std::vector<FieldUse> GridHydro::fields() const {
+  // The same names, units and shapes as the SPH operator's, so that the output reads the same.
+  return {
+      {{"x", "m", 1, true, "cell centre (mean of its two nodes)", true}, Access::write},
+      {{"v", "m/s", 1, true, "cell velocity: mean of its two nodes' velocities", true},
+       Access::write},
+      {{"m", "kg", 1, true, "cell mass (per unit area)"}, Access::write},
+      {{"rho", "kg/m^3", 1, true, "mixture density"}, Access::write},
+      {{"q", "Pa", 1, true, "artificial viscous pressure (von Neumann-Richtmyer)"}, Access::write},
+      {{"x_node", "m", 1, true, "position of the cell's right node (node 0 is the wall)"},
+       Access::write},
+      {{"v_node", "m/s", 1, true, "velocity of the cell's right node"}, Access::write},
+      {{"p", "Pa", 1, true, "pressure of the medium (absolute)"}, Access::read},
+      {{"c", "m/s", 1, false, "signal speed"}, Access::read}};
+}
+
+void GridHydro::bind(ParticleStore& store) {
+  x_ = store.data("x");
+  v_ = store.data("v");
+  m_ = store.data("m");
+  rho_ = store.data("rho");
+  q_ = store.data("q");
+  x_node_ = store.data("x_node");
+  v_node_ = store.data("v_node");
+  p_ = store.data("p");
+  c_ = store.data("c");
+}
+
+void GridHydro::initialise(double /*t0*/) {
+  const double dx = s_.spacing();
+  const double rho1 = closure_.equilibrium_density(s_.p_initial);
+  for (std::size_t j = 0; j <= n_; ++j) {
+    xn_[j] = static_cast<double>(j) * dx;
+    un_[j] = an_[j] = 0.0;
+  }
+  for (std::size_t i = 0; i < n_; ++i) m_[i] = rho1 * dx;
+  // Lumped node masses: half of each neighbouring cell. The wall node's never moves.
+  mn_[0] = 0.5 * m_[0];
+  for (std::size_t j = 1; j < n_; ++j) mn_[j] = 0.5 * (m_[j - 1] + m_[j]);
+  mn_[n_] = 0.5 * m_[n_ - 1];
+  update_cells(xn_.data(), un_.data());
+  publish();
+  impulse_ = ambient_impulse_ = ambient_work_ = 0.0;
+  have_rates_ = stale_ = invalid_ = false;
+}
+
+void GridHydro::update_cells(const double* xn, const double* un) {
+  for (std::size_t i = 0; i < n_; ++i) rho_[i] = m_[i] / (xn[i + 1] - xn[i]);
+  closure_.evaluate(n_);
+  for (std::size_t i = 0; i < n_; ++i)
+    q_[i] = grid_viscosity(s_.viscosity, rho_[i], c_[i], un[i + 1] - un[i]);
+}
+
+void GridHydro::accelerate(double* a) const {
+  a[0] = 0.0;
+  for (std::size_t j = 1; j < n_; ++j) a[j] = (p_[j - 1] + q_[j - 1] - p_[j] - q_[j]) / mn_[j];
+  a[n_] = (p_[n_ - 1] + q_[n_ - 1] - s_.p_ambient) / mn_[n_];
+}
+
+void GridHydro::publish() {
+  for (std::size_t i = 0; i < n_; ++i) {
+    x_[i] = 0.5 * (xn_[i] + xn_[i + 1]);
+    v_[i] = 0.5 * (un_[i] + un_[i + 1]);
+    x_node_[i] = xn_[i + 1];
+    v_node_[i] = un_[i + 1];
+  }
+}
+
+void GridHydro::advance(double /*t*/, double dt) {
+  // Drift-kick-drift: positions to the midpoint, the pressure there (the density follows the
+  // nodes; the bubbles' R is held), the kick, the second drift with the new velocity. The
+  // viscous pressure depends on the velocity: evaluated at u_n it would make the kick a
+  // forward-Euler step, so the midpoint velocity is predicted with the last kick's
+  // acceleration (an O(dt^2) error in an O(dt) kick), as the SPH Verlet scheme does.
+  if (!have_rates_) {
+    update_cells(xn_.data(), un_.data());
+    accelerate(an_.data());
+    have_rates_ = true;
+  }
+  const double half = 0.5 * dt;
+  xh_[0] = uh_[0] = 0.0;
+  for (std::size_t j = 1; j <= n_; ++j) {
+    xh_[j] = xn_[j] + half * un_[j];
+    uh_[j] = un_[j] + half * an_[j];
+  }
+  update_cells(xh_.data(), uh_.data());
+  accelerate(an_.data());
+  // The layer's momentum changes by exactly these two forces: the interior ones cancel in pairs.
+  impulse_ += dt * (p_[0] + q_[0]);
+  ambient_impulse_ -= dt * s_.p_ambient;
+  const double x_free = xn_[n_];
+  bool invalid = false;
+  for (std::size_t j = 1; j <= n_; ++j) {
+    un_[j] += dt * an_[j];
+    xn_[j] = xh_[j] + half * un_[j];
+    invalid = invalid || !std::isfinite(un_[j]) || !(xn_[j] > xn_[j - 1]);
+  }
+  ambient_work_ -= s_.p_ambient * (xn_[n_] - x_free);
+  invalid_ = invalid;
+  if (!invalid) update_cells(xn_.data(), un_.data());
+  publish();
+}
+
+double GridHydro::stable_step() const {
+  double dt = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < n_; ++i)
+    dt = std::min(dt,
+                  grid_stable_step(s_.viscosity, xn_[i + 1] - xn_[i], c_[i], un_[i + 1] - un_[i]));
+  return s_.cfl * dt;
+}
+
+void GridHydro::finish_step(double t) {
+  stale_ = true;
+  if (!invalid_) return;
+  for (std::size_t i = 0; i < n_; ++i) {
+    if (!std::isfinite(un_[i + 1]) || !std::isfinite(xn_[i + 1]))
+      throw RunFailure({static_cast<long>(i), t, "v", "non-finite node velocity or position"});
+    if (!(xn_[i + 1] > xn_[i]))
+      throw RunFailure({static_cast<long>(i), t, "x",
+                        fmt::format("the cell's nodes crossed (width {:g} m): the grid tangled",
+                                    xn_[i + 1] - xn_[i])});
+  }
+}
+
+void GridHydro::synchronise() {
+  // The bubble step after the hydrodynamic one has moved R: p, K and c to the end state.
+  if (!stale_ || invalid_) return;
+  update_cells(xn_.data(), un_.data());
+  stale_ = false;
+}
+
+void GridHydro::sums(Sums& out) const {
+  double mass = 0, mom = 0, kin = 0, elastic = 0;
+  for (std::size_t i = 0; i < n_; ++i) {
+    mass += m_[i];
+    elastic += m_[i] * closure_.specific_energy(i, 0.0);
+  }
+  for (std::size_t j = 1; j <= n_; ++j) {
+    mom += mn_[j] * un_[j];
+    kin += 0.5 * mn_[j] * un_[j] * un_[j];
+  }
+  // The names of the SPH operator's sums: the same tools read both.
+  out.emplace_back("mass", mass);
+  out.emplace_back("momentum", mom);
+  out.emplace_back("wall_impulse", impulse_);
+  out.emplace_back("ambient_impulse", ambient_impulse_);
+  out.emplace_back("W_ambient", ambient_work_);
+  out.emplace_back("E_kinetic", kin);
+  out.emplace_back("E_liquid", elastic);
+}
+
+}  // namespace bubbly
