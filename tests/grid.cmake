@@ -1,0 +1,4 @@
+# The independent 1D Lagrangian grid solver (kind = "grid", issue 6): the exact release, the
+# wall's impulse, energy, time order, and its agreement with the SPH solver.
+bubbly_add_test(test_grid SOURCES test_grid.cpp LIBS bubbly_framework HDF5::HDF5
+                nlohmann_json::nlohmann_json)
