@@ -22,15 +22,15 @@ double void_pressure_from_scene(const Scene& scene) {
   return v == "ambient" ? scene.real("sph.p_ambient") : 0.0;
 }
 
-GasPhaseSettings GasPhaseSettings::from_scene(const Scene& scene) {
+GasPhaseSettings GasPhaseSettings::from_scene(const Scene& scene, const std::string& layer) {
   GasPhaseSettings s;
   const Tait t = tait_from_scene(scene);
   s.ikw.liquid = {t.p_ref, t.rho0, t.c0, t.n};
-  s.ikw.p1 = scene.real("sph.p_initial");
+  s.ikw.p1 = scene.real(layer + ".p_initial");
   s.ikw.K0 = scene.real("bubble.K0");
   s.ikw.R0 = scene.real("bubble.R0");
   s.ikw.gamma = scene.real("bubble.gamma");
-  s.p_ambient = scene.real("sph.p_ambient");
+  s.p_ambient = scene.real(layer + ".p_ambient");
   s.K_switch = scene.real("bubble.K_switch");
   s.Rdot0 = scene.real("bubble.Rdot0");
   s.frozen_pressure = scene.string("bubble.coupling") == "frozen_pressure";
@@ -38,10 +38,12 @@ GasPhaseSettings GasPhaseSettings::from_scene(const Scene& scene) {
   s.p_void = v == "gas"       ? VoidPressure::gas
              : v == "ambient" ? VoidPressure::ambient
                               : VoidPressure::zero;
-  s.hyperbolic = scene.string("bubble.stage3_law") == "hyperbolic";
-  s.continuity_rate = scene.string("bubble.stage3_rate") == "continuity";
-  s.rate_window = scene.real("bubble.rate_window");
-  s.wall = scene.string("sph.left_boundary") == "wall";
+  if (scene.is_active("bubble.stage3")) {  // a grid's cells never lose their neighbours
+    s.hyperbolic = scene.string("bubble.stage3_law") == "hyperbolic";
+    s.continuity_rate = scene.string("bubble.stage3_rate") == "continuity";
+    s.rate_window = scene.real("bubble.rate_window");
+    s.wall = scene.string("sph.left_boundary") == "wall";
+  }
   s.method = integrator_from_scene(scene);
   const double scale[2] = {s.ikw.R0, 1.0};  // R in m, R' in m/s
   s.tolerances = tolerances_from_scene<2>(scene, scale);
@@ -183,14 +185,8 @@ void ThreeStageClosure::sums(Sums& out) const {
 GasPhaseOperator::GasPhaseOperator(const GasPhaseSettings& s, ThreeStageClosure& closure,
                                    SphOperator& sph)
     : s_(s), closure_(closure), sph_(sph) {
-#ifdef BUBBLY_HAVE_CUDA
   // At construction, so that a missing device stops the run before its first step.
-  if (s_.cuda) try {
-      gpu_ = std::make_unique<gpu::GpuBubbleBatch>();
-    } catch (const std::runtime_error& e) {
-      throw std::runtime_error(std::string("backend = \"cuda\": ") + e.what());
-    }
-#endif
+  if (s_.cuda) bubbles_.use_device();
 }
 
 GasPhaseOperator::~GasPhaseOperator() = default;
@@ -246,38 +242,48 @@ void GasPhaseOperator::initialise(double t0) {
   t_last_ = t0;
 }
 
-void GasPhaseOperator::advance(double t, double dt) {
-  // The bubble step: each stage-1 particle's closed (R, R') system with rho frozen at its
-  // value now, over the whole step, sub-stepping on its own (model.md §2).
+ode::Stats BubbleBatch::advance(const GasPhaseSettings& s, const IkwParticleSystem& medium,
+                                std::size_t n, const Fields& f, double t, double dt) {
+  // Each stage-1 element's closed (R, R') system with rho frozen at its value now, over the
+  // whole step, sub-stepping on its own (model.md §2).
   batch_.clear();
-  for (std::size_t i = 0; i < n_; ++i)
-    if (stage_[i] == stage_bubbly) batch_.push_back(i);
+  for (std::size_t i = 0; i < n; ++i)
+    if (f.stage[i] == stage_bubbly) batch_.push_back(i);
   const long m = static_cast<long>(batch_.size());
-  if (m > 0) {
-    y_.resize(2 * batch_.size());
-    hb_.resize(batch_.size());
-    status_.resize(batch_.size());
-    for (long k = 0; k < m; ++k) {
-      const std::size_t i = batch_[static_cast<std::size_t>(k)];
-      y_[static_cast<std::size_t>(k)] = R_[i];
-      y_[static_cast<std::size_t>(m + k)] = Rdot_[i];
-      hb_[static_cast<std::size_t>(k)] = h_[i];
-    }
-    const ode::BatchResult r = integrate_bubbles(t, t + dt);
-    stats_ += r.stats;
-    if (!r.ok()) {
-      const ode::Failure& f = r.failures.front();
-      throw RunFailure({static_cast<long>(batch_[static_cast<std::size_t>(f.index)]), f.t, "R",
-                        std::string("bubble integrator: ") + ode::status_text(f.status) +
-                            (f.detail.empty() ? "" : " (" + f.detail + ")")});
-    }
-    for (long k = 0; k < m; ++k) {
-      const std::size_t i = batch_[static_cast<std::size_t>(k)];
-      R_[i] = y_[static_cast<std::size_t>(k)];
-      Rdot_[i] = y_[static_cast<std::size_t>(m + k)];
-      h_[i] = hb_[static_cast<std::size_t>(k)];
-    }
+  if (m == 0) return {};
+  y_.resize(2 * batch_.size());
+  hb_.resize(batch_.size());
+  status_.resize(batch_.size());
+  for (long k = 0; k < m; ++k) {
+    const std::size_t i = batch_[static_cast<std::size_t>(k)];
+    y_[static_cast<std::size_t>(k)] = f.R[i];
+    y_[static_cast<std::size_t>(m + k)] = f.Rdot[i];
+    hb_[static_cast<std::size_t>(k)] = f.h[i];
   }
+  const ode::BatchArrays arrays{y_.data(), 0, hb_.data(), status_.data()};
+  // frozen_density: the closed system of model.md §2, the liquid around the bubble
+  // compressed as it grows. frozen_pressure: the bubble sees the medium's pressure of the
+  // last step as a constant far-field pressure (a plain Rayleigh bubble), the looser
+  // coupling kept as the counter-example of docs/gas-concentration.md.
+  const ode::BatchResult r = integrate(s, medium, f, m, t, t + dt, arrays);
+  if (!r.ok()) {
+    const ode::Failure& fail = r.failures.front();
+    throw RunFailure({static_cast<long>(batch_[static_cast<std::size_t>(fail.index)]), fail.t, "R",
+                      std::string("bubble integrator: ") + ode::status_text(fail.status) +
+                          (fail.detail.empty() ? "" : " (" + fail.detail + ")")});
+  }
+  for (long k = 0; k < m; ++k) {
+    const std::size_t i = batch_[static_cast<std::size_t>(k)];
+    f.R[i] = y_[static_cast<std::size_t>(k)];
+    f.Rdot[i] = y_[static_cast<std::size_t>(m + k)];
+    f.h[i] = hb_[static_cast<std::size_t>(k)];
+  }
+  return r.stats;
+}
+
+void GasPhaseOperator::advance(double t, double dt) {
+  stats_ +=
+      bubbles_.advance(s_, closure_.medium(), n_, {rho_, p_, K_, stage_, R_, Rdot_, h_}, t, dt);
   // Stage 3: K by its law, exactly (not integrated), from the moment the stage began.
   for (std::size_t i = 0; i < n_; ++i)
     if (stage_[i] == stage_lone) {
@@ -295,38 +301,53 @@ void GasPhaseOperator::counters(Sums& out) const {
   out.emplace_back("bubble_lu_decompositions", static_cast<double>(stats_.lu_decompositions));
 }
 
-ode::BatchResult GasPhaseOperator::integrate_bubbles(double t0, double t1) {
-  const long m = static_cast<long>(batch_.size());
-  const IkwParticleSystem& medium = closure_.medium();
-  auto particle = [&](long k) { return batch_[static_cast<std::size_t>(k)]; };
-  const ode::BatchArrays arrays{y_.data(), 0, hb_.data(), status_.data()};
+ode::BatchResult BubbleBatch::integrate(const GasPhaseSettings& s,
+                                        const IkwParticleSystem& medium, const Fields& f, long m,
+                                        double t0, double t1, const ode::BatchArrays& arrays) {
+  auto element = [&](long k) { return batch_[static_cast<std::size_t>(k)]; };
   // frozen_pressure: the bubble sees the medium's pressure of the last step as a constant
   // far-field pressure (a plain Rayleigh bubble), the looser coupling kept as the
   // counter-example of docs/gas-concentration.md.
-  if (s_.frozen_pressure) {
+  if (s.frozen_pressure) {
     return ode::integrate_batch(
-        s_.method,
+        s.method,
         [&](long k) {
-          const std::size_t i = particle(k);
-          RayleighSystem b{medium.gas, 0.0, rho_[i] / (1.0 - K_[i]), {}};
-          b.far.p_inf = p_[i];
+          const std::size_t i = element(k);
+          RayleighSystem b{medium.gas, 0.0, f.rho[i] / (1.0 - f.K[i]), {}};
+          b.far.p_inf = f.p[i];
           return b;
         },
-        m, t0, t1, arrays, s_.tolerances, s_.control, s_.threads);
+        m, t0, t1, arrays, s.tolerances, s.control, s.threads);
   }
   // frozen_density: the closed system of model.md §2, the liquid around the bubble compressed
   // as it grows; on the GPU the kernel builds each system from the medium and its density.
 #ifdef BUBBLY_HAVE_CUDA
   if (gpu_) {
     rho_batch_.resize(batch_.size());
-    for (long k = 0; k < m; ++k) rho_batch_[static_cast<std::size_t>(k)] = rho_[particle(k)];
-    return gpu_->integrate(s_.method, medium, rho_batch_.data(), m, t0, t1, arrays, s_.tolerances,
-                           s_.control);
+    for (long k = 0; k < m; ++k) rho_batch_[static_cast<std::size_t>(k)] = f.rho[element(k)];
+    return gpu_->integrate(s.method, medium, rho_batch_.data(), m, t0, t1, arrays, s.tolerances,
+                           s.control);
   }
 #endif
   return ode::integrate_batch(
-      s_.method, [&](long k) { return medium.at_density(rho_[particle(k)]); }, m, t0, t1, arrays,
-      s_.tolerances, s_.control, s_.threads);
+      s.method, [&](long k) { return medium.at_density(f.rho[element(k)]); }, m, t0, t1, arrays,
+      s.tolerances, s.control, s.threads);
+}
+
+BubbleBatch::BubbleBatch() = default;
+BubbleBatch::~BubbleBatch() = default;
+BubbleBatch::BubbleBatch(BubbleBatch&&) noexcept = default;
+
+void BubbleBatch::use_device() {
+#ifdef BUBBLY_HAVE_CUDA
+  try {
+    gpu_ = std::make_unique<gpu::GpuBubbleBatch>();
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(std::string("backend = \"cuda\": ") + e.what());
+  }
+#else
+  throw std::runtime_error("backend = \"cuda\": this build has no CUDA backend");
+#endif
 }
 
 void GasPhaseOperator::switch_stage(std::size_t i, double to, double t) {

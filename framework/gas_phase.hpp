@@ -52,7 +52,8 @@ struct GasPhaseSettings {
   int threads = 1;
   bool cuda = false;  ///< backend = "cuda": the stage-1 batch is integrated on the GPU
 
-  static GasPhaseSettings from_scene(const Scene& scene);
+  /// `layer` is the table of the layer's keys (p_initial, p_ambient): "sph" or "grid".
+  static GasPhaseSettings from_scene(const Scene& scene, const std::string& layer = "sph");
 };
 
 /// Stages are stored in a double field (all fields are doubles); these are their values.
@@ -83,6 +84,40 @@ class ThreeStageClosure final : public Closure {
   double *p_ = nullptr, *c_ = nullptr, *K_ = nullptr, *p_gas_ = nullptr;
 };
 
+/// The stage-1 bubble step of a layer, whatever carries the bubbles (SPH particles, grid
+/// cells): each stage-1 element's closed (R, R') system, with its mixture density frozen (or,
+/// with bubble.coupling = "frozen_pressure", its pressure), integrated over [t, t + dt] by the
+/// scene's integrator in one batch, each element with its own step size carried between calls.
+/// A failed bubble ends the run: RunFailure names the element.
+class BubbleBatch {
+ public:
+  struct Fields {
+    const double *rho, *p, *K, *stage;
+    double *R, *Rdot, *h;
+  };
+  BubbleBatch();
+  ~BubbleBatch();
+  BubbleBatch(BubbleBatch&&) noexcept;
+  /// Integrates on the GPU from now on (backend = "cuda"); throws without a device or CUDA.
+  void use_device();
+  /// Statistics of this call.
+  ode::Stats advance(const GasPhaseSettings& s, const IkwParticleSystem& medium, std::size_t n,
+                     const Fields& f, double t, double dt);
+
+ private:
+  ode::BatchResult integrate(const GasPhaseSettings& s, const IkwParticleSystem& medium,
+                             const Fields& f, long m, double t0, double t1,
+                             const ode::BatchArrays& arrays);
+  // The stage-1 elements and their states, kept between steps (no allocation per step).
+  std::vector<std::size_t> batch_;
+  std::vector<double> y_, hb_;
+  std::vector<ode::Status> status_;
+#ifdef BUBBLY_HAVE_CUDA
+  std::vector<double> rho_batch_;             ///< the batch's frozen densities, packed
+  std::unique_ptr<gpu::GpuBubbleBatch> gpu_;  ///< device buffers, kept between steps
+#endif
+};
+
 class GasPhaseOperator final : public Operator {
  public:
   /// With s.cuda, takes the GPU (throws std::runtime_error when there is none).
@@ -105,8 +140,6 @@ class GasPhaseOperator final : public Operator {
   /// The rate of K of every stage-2 particle's cell (physics/three_stage.hpp) from its
   /// nearest particles, into rate_.
   void cell_rates();
-  /// The stage-1 batch (y_, hb_, status_ filled) over [t0, t1] with rho frozen.
-  ode::BatchResult integrate_bubbles(double t0, double t1);
   GasPhaseSettings s_;
   ThreeStageClosure& closure_;
   SphOperator& sph_;
@@ -115,17 +148,10 @@ class GasPhaseOperator final : public Operator {
          *K3_ = nullptr, *t3_ = nullptr, *Kdot_ = nullptr, *h_ = nullptr, *p_ = nullptr;
   const double *rho_ = nullptr, *x_ = nullptr, *v_ = nullptr;
   double t_last_ = 0.0;
-  // Batch buffers of the stage-1 particles, kept between steps.
-  std::vector<std::size_t> batch_;
-  std::vector<double> y_, hb_;
-  std::vector<ode::Status> status_;
   std::vector<std::size_t> order_;  ///< particles by position, kept sorted between steps
   std::vector<double> rate_;        ///< the unfiltered rate of K of stage-2 particles
   std::vector<char> entered_foam_;  ///< entered stage 2 this step: the filter starts
-#ifdef BUBBLY_HAVE_CUDA
-  std::vector<double> rho_batch_;             ///< the batch's frozen densities, packed
-  std::unique_ptr<gpu::GpuBubbleBatch> gpu_;  ///< device buffers, kept between steps
-#endif
+  BubbleBatch bubbles_;
   ode::Stats stats_{};
   EventTable stages_{"stages.csv", "t,particle,from,to,K_before,K_after,p_before,p_after", {}};
 };
