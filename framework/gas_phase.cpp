@@ -158,7 +158,13 @@ double ThreeStageClosure::equilibrium_density(double) const { return ikw_initial
 double ThreeStageClosure::specific_energy(std::size_t i, double p_out) const {
   // Liquid elastic energy of the liquid phase (absolute pressure) plus the work of the
   // outside pressure on the mixture's volume 1/rho; the gas has its own term (sums()).
-  const double rho_l = rho_[i] / (1.0 - K_[i]);
+  // In stage 3 K follows its own law and no longer tells the liquid's density (rho is frozen
+  // with no neighbours; rho/(1 - K) would grow without bound as K -> 1): the liquid is at the
+  // particle's pressure, as in stage 2.
+  const Tait& t = medium_.tait;
+  const double rho_l = stage_[i] != stage_lone          ? rho_[i] / (1.0 - K_[i])
+                       : s_.p_void == VoidPressure::gas ? tait_density(t, p_[i])
+                                                        : t.rho0;
   return tait_specific_energy(medium_.tait, rho_l, 0.0) +
          p_out * (1.0 / rho_[i] - 1.0 / medium_.tait.rho0);
 }
@@ -301,9 +307,9 @@ void GasPhaseOperator::counters(Sums& out) const {
   out.emplace_back("bubble_lu_decompositions", static_cast<double>(stats_.lu_decompositions));
 }
 
-ode::BatchResult BubbleBatch::integrate(const GasPhaseSettings& s,
-                                        const IkwParticleSystem& medium, const Fields& f, long m,
-                                        double t0, double t1, const ode::BatchArrays& arrays) {
+ode::BatchResult BubbleBatch::integrate(const GasPhaseSettings& s, const IkwParticleSystem& medium,
+                                        const Fields& f, long m, double t0, double t1,
+                                        const ode::BatchArrays& arrays) {
   auto element = [&](long k) { return batch_[static_cast<std::size_t>(k)]; };
   // frozen_pressure: the bubble sees the medium's pressure of the last step as a constant
   // far-field pressure (a plain Rayleigh bubble), the looser coupling kept as the

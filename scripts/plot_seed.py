@@ -29,6 +29,11 @@ def nearest(snaps, t):
     return best if abs(best - t) <= 0.01 * t else None
 
 
+def first(d):
+    """A field as a 1D array: vectors are stored N x dim (their x component)."""
+    return d[:, 0] if d.ndim == 2 else d[:]
+
+
 def save(fig, out, n):
     path = os.path.join(out, "figures", f"seed_fig{n}.png")
     fig.tight_layout()
@@ -44,7 +49,7 @@ def main(out, probe=None):
 
     if g10 is not None:
         g = f["snapshots"][snaps[g10]]
-        x = 100 * g["x"][:, 0]
+        x = 100 * first(g["x"])
         fig, ax = plt.subplots(figsize=(7, 4))
         ax.plot(x, g["p"][:] / ATM, lw=1, label="medium p")
         ax.plot(x, g["p_gas"][:] / ATM, lw=1, ls="--", label="gas p_g")
@@ -60,7 +65,7 @@ def main(out, probe=None):
 
     if g100 is not None:
         g = f["snapshots"][snaps[g100]]
-        x = 100 * g["x"][:, 0]
+        x = 100 * first(g["x"])
         fig, ax = plt.subplots(figsize=(7, 4))
         ax.plot(x, g["K"][:], ".", ms=2, label="particle values K_i")
         ax.plot(x, g["K_interp"][:], lw=1, label="interpolated K~(x_i)")
@@ -69,7 +74,7 @@ def main(out, probe=None):
         ax.legend()
         save(fig, out, 3)
         fig, ax = plt.subplots(figsize=(7, 4))
-        ax.plot(x, g["v"][:, 0], lw=1)
+        ax.plot(x, first(g["v"]), lw=1)
         ax.set(xlabel="x (cm)", ylabel="velocity (m/s)",
                title=f"4: velocity, t = {g100 * 1e6:g} us")
         save(fig, out, 4)
@@ -77,7 +82,7 @@ def main(out, probe=None):
     if g10ms is not None:
         g = f["snapshots"][snaps[g10ms]]
         fig, ax = plt.subplots(figsize=(7, 4))
-        ax.plot(100 * g["x"][:, 0], g["K"][:], ".", ms=3)
+        ax.plot(100 * first(g["x"]), g["K"][:], ".", ms=3)
         ax.set(xlabel="x (cm)", ylabel="K", title=f"5: K per particle, t = {g10ms * 1e3:g} ms")
         save(fig, out, 5)
 
