@@ -9,7 +9,6 @@
 #include <filesystem>
 #include <limits>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <stdexcept>
 
 #include "framework/integrator_keys.hpp"
@@ -451,9 +450,7 @@ RunSummary BubbleSimulation::run(const std::string& out_dir, bool progress) {
   fs::create_directories(dir);
   // Stale results of an earlier run in the same folder would be mixed with ours.
   for (const char* f : {"bubble.csv", "sweep.csv", "summary.json"}) fs::remove(dir / f);
-  std::ostringstream toml_text;
-  toml_text << "# scene as resolved: defaults and --set applied\n" << scene_.resolved() << "\n";
-  write_file_atomically((dir / "scene.toml").string(), toml_text.str());
+  write_file_atomically((dir / "scene.toml").string(), scene_.resolved_text());
 
   std::FILE* series = nullptr;
   if (!s.sweep) {

@@ -6,7 +6,6 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <stdexcept>
 
 namespace bubbly {
@@ -76,9 +75,7 @@ RunOutput::RunOutput(std::string dir, const Scene& scene, const ParticleStore& s
       out << e->header << "\n";
     }
   for (const auto& e : fs::directory_iterator(fs::path(dir_) / "snapshots")) fs::remove(e.path());
-  std::ostringstream toml_text;
-  toml_text << "# scene as resolved: defaults and --set applied\n" << scene.resolved() << "\n";
-  write_file_atomically((fs::path(dir_) / "scene.toml").string(), toml_text.str());
+  write_file_atomically((fs::path(dir_) / "scene.toml").string(), scene.resolved_text());
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors are reported by return codes
   write_master();
 }

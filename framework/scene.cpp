@@ -307,6 +307,12 @@ const toml::node* Scene::find(const std::string& path) const {
   return t && t->is_table() ? t->as_table()->get(key) : nullptr;
 }
 
+std::string Scene::resolved_text() const {
+  std::ostringstream s;
+  s << "# scene as resolved: defaults and --set applied\n" << table_ << "\n";
+  return s.str();
+}
+
 bool Scene::has(const std::string& path) const { return find(path) != nullptr; }
 
 void Scene::fail(const std::string& path, const std::string& message) const {

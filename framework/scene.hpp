@@ -46,6 +46,9 @@ class Scene {
   const std::string& file() const { return file_; }
   std::string name() const { return string("name"); }
   const toml::table& resolved() const { return table_; }
+  /// The text of `scene.toml` in a run's output folder: a study compares it to decide whether a
+  /// finished run is the one it asks for, so every writer of scene.toml uses this.
+  std::string resolved_text() const;
   /// The modules this scene activated, by name.
   const std::vector<std::string>& active_modules() const { return active_; }
   bool is_active(const std::string& module) const;
