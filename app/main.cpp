@@ -1,5 +1,6 @@
-// The bubbly command: run a scene, print the scene keys, run benchmarks. Exit codes follow
-// design.md: 0 ok, 1 other error, 2 bad scene or usage, 3 a run stopped by a failed particle.
+// The bubbly command: run a scene, a study of many, print the scene keys, run benchmarks. Exit
+// codes follow design.md: 0 ok, 1 other error, 2 bad scene or usage, 3 a run stopped by a failed
+// particle.
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
 
@@ -8,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "app/study.hpp"
 #include "framework/errors.hpp"
 #include "framework/log.hpp"
 #include "framework/registry.hpp"
@@ -53,6 +55,20 @@ int main(int argc, char** argv) {
   run->add_option("--set", overrides, "override a scene key: table.key=value (repeatable)");
   run->add_flag("-q,--quiet", quiet, "no progress line, warnings and errors only");
 
+  auto* study = app.add_subcommand(
+      "study", "a sweep of scene keys: one run per point, a table of cost and error, a plot");
+  bubbly::StudyOptions study_options;
+  study->add_option("STUDY", study_options.file, "study file (TOML, docs/study.md)")->required();
+  study->add_option("-o,--output", study_options.out_dir,
+                    "output folder (default out/<study name>)");
+  study
+      ->add_option("-j,--jobs", study_options.jobs,
+                   "points run at once on this host (default: its cores, shared among the MPI "
+                   "ranks on it)")
+      ->check(CLI::PositiveNumber);
+  study->add_flag("!--no-plot", study_options.plot, "write the table only, no study.png");
+  study->add_flag("-q,--quiet", study_options.quiet, "warnings and errors only");
+
   auto* keys = app.add_subcommand("keys", "print every scene key (Markdown, docs/scene-keys.md)");
 
   auto* bench = app.add_subcommand("bench", "performance figures (Google Benchmark, JSON with "
@@ -75,6 +91,7 @@ int main(int argc, char** argv) {
 
   try {
     if (*run) return run_scene(scene_file, out_dir, overrides, quiet);
+    if (*study) return bubbly::run_study(study_options);
     if (*keys) {
       std::cout << bubbly::builtin_registry().keys_markdown();
       return bubbly::exit_ok;
