@@ -19,6 +19,7 @@ else()
 endif()
 option(BUBBLY_ENABLE_CUDA "Build the CUDA backend" ${_bubbly_cuda_default})
 option(BUBBLY_BUILD_TESTS "Build the test suite" ON)
+option(BUBBLY_ENABLE_MPI "Let bubbly study share its points among MPI ranks (when MPI is found)" ON)
 option(BUBBLY_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
 
 find_package(SUNDIALS REQUIRED COMPONENTS cvode)
@@ -30,6 +31,11 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(benchmark REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
+# MPI is optional: only `bubbly study` uses it, to share points among ranks of many machines.
+if(BUBBLY_ENABLE_MPI)
+  set(MPI_CXX_SKIP_MPICXX ON)  # the C API only; the C++ bindings are deprecated
+  find_package(MPI COMPONENTS CXX)
+endif()
 
 add_library(bubbly_warnings INTERFACE)
 target_compile_options(bubbly_warnings INTERFACE
