@@ -63,8 +63,8 @@ int main(int argc, char** argv) {
                     "output folder (default out/<study name>)");
   study
       ->add_option("-j,--jobs", study_options.jobs,
-                   "points run at once on this host (default: its cores, shared among the MPI "
-                   "ranks on it)")
+                   "cores the points take at once on this host, each its scene's threads "
+                   "(default: the host's cores, shared among the MPI ranks on it)")
       ->check(CLI::PositiveNumber);
   study->add_flag("!--no-plot", study_options.plot, "write the table only, no study.png");
   study->add_flag("-q,--quiet", study_options.quiet, "warnings and errors only");
