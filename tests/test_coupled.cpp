@@ -8,6 +8,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "command.hpp"
 #include "physics/tait.hpp"
 #include "support.hpp"
 
@@ -290,4 +291,50 @@ TEST_CASE("seed scene at low resolution against its stored answer", "[coupled][r
     ++rows;
   }
   CHECK(rows == 50);
+}
+
+TEST_CASE("the jumps of K and p at the stage switches of the seed scene are bounded",
+          "[coupled][stages]") {
+  // The seed scene at L/500 to 150 us through the command line; stages.csv records every
+  // switch (the first ones, 1 -> 2 at the wall, come after the reflection, about 93 us).
+  // Bounds from outside the code: (a) K is continuous up to the liquid's strain between its
+  // pressure before the switch and the foam's after, |dK| <= (1 - K) |p_before - p_after| /
+  // (rho0 c0^2) (the Tait law linearised; 1% margin for its curvature); (b) the foam's
+  // pressure is the bubbles' gas expanded adiabatically from p1 to K_switch, p1 (K0 rho0
+  // (1 - K_switch) / (rho1 K_switch))^gamma = 263.5 Pa, to the mixture's strain (2%); (c) the
+  // liquid's pressure before the switch lies within the flow's range, |p| < p1.
+  const std::string dir = "test_coupled_jumps";
+  const auto r = test::run_bubbly(
+      "run " + std::string(BUBBLY_SOURCE_DIR) + "/cases/decompression_1d.toml -o " + dir +
+      " --set sph.spacing=1e-4 --set t_end=1.5e-4 --set 'times=[1e-4]' --set 'sph.probes=[0]' "
+      "--quiet");
+  REQUIRE(r.code == 0);
+  std::ifstream in(dir + "/stages.csv");
+  REQUIRE(in.good());
+  std::string line;
+  std::getline(in, line);
+  const double rho1 = tait_density(Tait::from(TaitParams{}), p1) * (1.0 - K0);
+  const double p_foam = p1 * std::pow(K0 * 1000.0 * 0.8 / (rho1 * 0.2), gamma_air);
+  int switches = 0;
+  double worst_dK = 0.0;
+  while (std::getline(in, line)) {
+    std::vector<double> f;
+    std::stringstream s(line);
+    for (std::string cell; std::getline(s, cell, ',');) f.push_back(std::stod(cell));
+    REQUIRE(f.size() == 8);
+    if (f[2] != 1.0) continue;
+    const double K_before = f[4], K_after = f[5], p_before = f[6], p_after = f[7];
+    INFO("switch at t = " << f[0] << " of particle " << f[1]);
+    CHECK(std::abs(K_after - K_before) <=
+          1.01 * (1.0 - K_before) * std::abs(p_before - p_after) / (1000.0 * 1500.0 * 1500.0));
+    CHECK(p_after == Approx(p_foam).epsilon(0.02));
+    CHECK(std::abs(p_before) < p1);
+    worst_dK = std::max(worst_dK, std::abs(K_after - K_before));
+    ++switches;
+  }
+  std::cout << fmt::format(
+      "{} switches 1 -> 2 by 150 us, |dK| at most {:.3g}; foam pressure "
+      "expected {:.1f} Pa\n",
+      switches, worst_dK, p_foam);
+  CHECK(switches > 0);
 }
