@@ -2,7 +2,6 @@
 
 #include <fmt/format.h>
 
-#include <chrono>
 #include <cmath>
 
 #include "framework/closures.hpp"
@@ -206,20 +205,7 @@ void GridSimulation::run_quiet(Observer* observer) {
 
 RunSummary GridSimulation::run(const std::string& out_dir, bool progress) {
   RunOutput output(out_dir, scene_, store_, modules(), probes_, 1, progress);
-  RunSummary summary;
-  const auto start = std::chrono::steady_clock::now();
-  try {
-    scheduler_.run(0.0, &output);
-  } catch (const RunFailure& f) {
-    summary.status = "failed";
-    summary.failure = f.failure();
-  }
-  summary.steps = scheduler_.steps();
-  summary.t_reached = scheduler_.time();
-  summary.wall_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  output.write_summary(summary);
-  return summary;
+  return run_to_output(scheduler_, output);
 }
 
 }  // namespace bubbly

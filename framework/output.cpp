@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <hdf5.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -235,6 +236,23 @@ void RunOutput::write_summary(const RunSummary& r) {
   for (const auto* m : modules_) m->counters(counters);
   for (const auto& [name, value] : counters) j["counters"][name] = value;
   write_file_atomically((fs::path(dir_) / "summary.json").string(), j.dump(2) + "\n");
+}
+
+RunSummary run_to_output(Scheduler& scheduler, RunOutput& output) {
+  RunSummary summary;
+  const auto start = std::chrono::steady_clock::now();
+  try {
+    scheduler.run(0.0, &output);
+  } catch (const RunFailure& f) {
+    summary.status = "failed";
+    summary.failure = f.failure();
+  }
+  summary.steps = scheduler.steps();
+  summary.t_reached = scheduler.time();
+  summary.wall_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  output.write_summary(summary);
+  return summary;
 }
 
 }  // namespace bubbly

@@ -25,6 +25,11 @@ struct RunSummary {
   double wall_seconds = 0.0;
 };
 
+class RunOutput;
+/// Runs `scheduler` from t = 0 into `output`: a failed particle (RunFailure) ends the run as
+/// the summary's failure, not as an exception; summary.json is written either way.
+RunSummary run_to_output(Scheduler& scheduler, RunOutput& output);
+
 class RunOutput final : public Observer {
  public:
   RunOutput(std::string dir, const Scene& scene, const ParticleStore& store,

@@ -1,6 +1,5 @@
 #include "framework/particle_simulation.hpp"
 
-#include <chrono>
 #include <cmath>
 
 namespace bubbly {
@@ -55,8 +54,11 @@ std::unique_ptr<Closure> make_closure(const Scene& scene) {
 }  // namespace
 
 ParticleSimulation::ParticleSimulation(const Scene& scene)
-    : scene_(scene), settings_(SphSettings::from_scene(scene)), closure_(make_closure(scene)),
-      sph_(make_sph_operator(settings_, *closure_)), scheduler_(scheduler_settings(scene), {}) {
+    : scene_(scene),
+      settings_(SphSettings::from_scene(scene)),
+      closure_(make_closure(scene)),
+      sph_(make_sph_operator(settings_, *closure_)),
+      scheduler_(scheduler_settings(scene), {}) {
   // Only what the scene models exists: the gas phase's operators and fields come with its
   // closure.
   const std::string closure = scene.string("eos.closure");
@@ -106,20 +108,7 @@ void ParticleSimulation::run_quiet(long max_steps, Observer* observer) {
 
 RunSummary ParticleSimulation::run(const std::string& out_dir, bool progress) {
   RunOutput output(out_dir, scene_, store_, modules(), probes_, settings_.dimension, progress);
-  RunSummary summary;
-  const auto start = std::chrono::steady_clock::now();
-  try {
-    scheduler_.run(0.0, &output);
-  } catch (const RunFailure& f) {
-    summary.status = "failed";
-    summary.failure = f.failure();
-  }
-  summary.steps = scheduler_.steps();
-  summary.t_reached = scheduler_.time();
-  summary.wall_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  output.write_summary(summary);
-  return summary;
+  return run_to_output(scheduler_, output);
 }
 
 }  // namespace bubbly
