@@ -173,14 +173,7 @@ void GridHydro::sums(Sums& out) const {
     mom += mn_[j] * un_[j];
     kin += 0.5 * mn_[j] * un_[j] * un_[j];
   }
-  // The names of the SPH operator's sums: the same tools read both.
-  out.emplace_back("mass", mass);
-  out.emplace_back("momentum", mom);
-  out.emplace_back("wall_impulse", impulse_);
-  out.emplace_back("ambient_impulse", ambient_impulse_);
-  out.emplace_back("W_ambient", ambient_work_);
-  out.emplace_back("E_kinetic", kin);
-  out.emplace_back("E_liquid", elastic);
+  LayerSums{mass, mom, impulse_, ambient_impulse_, ambient_work_, kin, elastic}.append_to(out);
 }
 
 }  // namespace bubbly

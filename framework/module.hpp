@@ -17,6 +17,20 @@ namespace bubbly {
 /// Named global sums a module contributes to probes.csv (mass, momentum, energy terms...).
 using Sums = std::vector<std::pair<std::string, double>>;
 
+/// The global sums every layer operator (SPH, grid) reports, under the names the tools read.
+struct LayerSums {
+  double mass, momentum, wall_impulse, ambient_impulse, W_ambient, E_kinetic, E_liquid;
+  void append_to(Sums& out) const {
+    out.emplace_back("mass", mass);
+    out.emplace_back("momentum", momentum);
+    out.emplace_back("wall_impulse", wall_impulse);
+    out.emplace_back("ambient_impulse", ambient_impulse);
+    out.emplace_back("W_ambient", W_ambient);
+    out.emplace_back("E_kinetic", E_kinetic);
+    out.emplace_back("E_liquid", E_liquid);
+  }
+};
+
 /// Rows of a CSV file a module appends to as events happen (stage changes...); the output
 /// writes the new rows out at every output time and at the end.
 struct EventTable {

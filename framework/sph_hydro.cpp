@@ -171,13 +171,7 @@ class SphHydro final : public SphOperator {
       kin += 0.5 * m_[i] * v2;
       elastic += m_[i] * closure_.specific_energy(i, energy_reference);
     }
-    out.emplace_back("mass", mass);
-    out.emplace_back("momentum", mom);
-    out.emplace_back("wall_impulse", impulse_);
-    out.emplace_back("ambient_impulse", ambient_impulse_);
-    out.emplace_back("W_ambient", ambient_work_);
-    out.emplace_back("E_kinetic", kin);
-    out.emplace_back("E_liquid", elastic);
+    LayerSums{mass, mom, impulse_, ambient_impulse_, ambient_work_, kin, elastic}.append_to(out);
   }
 
   void summation_density(double* out) const override {
@@ -367,9 +361,12 @@ class SphHydro final : public SphOperator {
     double rho, pr2, c;
   };
 
+  /// mu_max takes the pair's viscous mu, h |v_ij . r_ij| / (r^2 + eps h^2), if it approaches
+  /// (the time step's viscous bound).
   template <bool Momentum, bool Continuity>
   inline void interact(const Self& si, const double* dx, const double* dv, double r2, double mj,
-                       double rhoj, double pr2j, double cj, double* a, double& drho) const {
+                       double rhoj, double pr2j, double cj, double* a, double& drho,
+                       double& mu_max) const {
     double grad[D];
     kernel_gradient(dx, r2, grad);
     if constexpr (Continuity) {
@@ -382,6 +379,7 @@ class SphHydro final : public SphOperator {
       for (int k = 0; k < D; ++k) v_dot_r += dv[k] * dx[k];
       const double visc =
           monaghan_viscosity(av_, v_dot_r, r2, h_, 0.5 * (si.c + cj), si.rho + rhoj);
+      if (v_dot_r < 0.0) mu_max = std::max(mu_max, -h_ * v_dot_r / (r2 + av_.eps * h_ * h_));
       const double s = -mj * (si.pr2 + pr2j + visc);
       for (int k = 0; k < D; ++k) a[k] += s * grad[k];
     }
@@ -400,7 +398,6 @@ class SphHydro final : public SphOperator {
     double* __restrict acc = acc_.data();
     double* __restrict drho_out = drho_.data();
     int* __restrict count_out = neighbours_.data();
-    const double eps_h2 = av_.eps * h_ * h_;
     double mu_max = 0.0;
 #pragma omp parallel for num_threads(s_.threads) schedule(static) reduction(max : mu_max)
     for (std::size_t i = 0; i < n; ++i) {
@@ -420,12 +417,7 @@ class SphHydro final : public SphOperator {
         ++count;
         double dv[D];
         for (int k = 0; k < D; ++k) dv[k] = vi[k] - v[k * n + j];
-        interact<Momentum, Continuity>(si, dx, dv, r2, m[j], rho[j], pr2[j], c[j], a, drho);
-        if constexpr (Momentum) {
-          double v_dot_r = 0.0;
-          for (int k = 0; k < D; ++k) v_dot_r += dv[k] * dx[k];
-          if (v_dot_r < 0.0) mu_max = std::max(mu_max, -h_ * v_dot_r / (r2 + eps_h2));
-        }
+        interact<Momentum, Continuity>(si, dx, dv, r2, m[j], rho[j], pr2[j], c[j], a, drho, mu_max);
       });
       if constexpr (Momentum) {
         for (int k = 0; k < D; ++k) acc[k * n + i] = a[k];
@@ -518,7 +510,10 @@ class SphHydro final : public SphOperator {
         }
         if (r2 >= r2max) continue;
         if constexpr (Momentum) ++neighbours_[i];
-        interact<Momentum, Continuity>(si, dx, dv, r2, m_[j], rho_[j], pr2_[j], c_[j], a, drho);
+        // The bound is taken over the layer's own pairs (the mirror pairs are left out).
+        double mirror_mu = 0.0;
+        interact<Momentum, Continuity>(si, dx, dv, r2, m_[j], rho_[j], pr2_[j], c_[j], a, drho,
+                                       mirror_mu);
       }
       if constexpr (Momentum) {
         for (int k = 0; k < D; ++k) acc_[k * n + i] += a[k];

@@ -2,6 +2,8 @@
 // Helpers shared by the tests: scenes from text, the seed layer, a recording observer.
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -20,7 +22,8 @@ inline Scene scene_from(const std::string& text, const std::vector<std::string>&
 /// K0 = 1e-4, R0 = 5 um, gamma = 1.4) integrated by dopri5 at rtol 1e-6.
 inline std::string seed_layer(double spacing, double t_end, const std::string& closure,
                               const std::string& extra = "") {
-  return fmt::format(R"(
+  return fmt::format(
+      R"(
 kind = "sph"
 t_end = {:.17g}
 [sph]
@@ -33,14 +36,41 @@ p_ambient = 101325.0
 closure = "{}"
 {}
 )",
-                     t_end, spacing, extra, closure,
-                     closure == "three_stage" ? "[integrator]\nintegrator = \"dopri5\"\nrtol = 1e-6"
-                                              : "");
+      t_end, spacing, extra, closure,
+      closure == "three_stage" ? "[integrator]\nintegrator = \"dopri5\"\nrtol = 1e-6" : "");
 }
 
 /// The seed layer without bubbles (K0 = 0).
 inline std::string seed_liquid_layer(double spacing, double t_end, const std::string& extra = "") {
   return seed_layer(spacing, t_end, "tait", extra);
+}
+
+/// The named fields of every particle, one after the other (f0 of all, then f1, ...).
+inline std::vector<double> concatenated_fields(const ParticleStore& store,
+                                               const std::vector<std::string>& names) {
+  std::vector<double> out;
+  for (const auto& name : names) {
+    const double* d = store.data(name);
+    out.insert(out.end(), d, d + store.size());
+  }
+  return out;
+}
+
+/// For `fields` fields concatenated as above: max |f - f_ref| / max |f_ref| over the
+/// particles of each, the largest of them.
+inline double relative_difference(const std::vector<double>& a, const std::vector<double>& ref,
+                                  std::size_t fields = 3) {
+  const std::size_t n = ref.size() / fields;
+  double worst = 0.0;
+  for (std::size_t f = 0; f < fields; ++f) {
+    double diff = 0.0, scale = 0.0;
+    for (std::size_t i = f * n; i < (f + 1) * n; ++i) {
+      diff = std::max(diff, std::abs(a[i] - ref[i]));
+      scale = std::max(scale, std::abs(ref[i]));
+    }
+    worst = std::max(worst, diff / scale);
+  }
+  return worst;
 }
 
 /// The named global sum, NaN if absent.

@@ -135,28 +135,7 @@ std::vector<double> coupled_state(const std::string& splitting, double cfl) {
       {"sph.splitting=" + splitting, fmt::format("sph.cfl={}", cfl), "integrator.rtol=1e-11",
        "dt_out=1.5e-6", "sph.p_initial=101325.0", "bubble.Rdot0=1.0"}));
   sim.run_quiet();
-  std::vector<double> out;
-  const std::size_t n = sim.store().size();
-  for (const char* f : {"v", "p", "R"}) {
-    const double* d = sim.store().data(f);
-    out.insert(out.end(), d, d + n);
-  }
-  return out;
-}
-
-/// max |f - f_ref| / max |f_ref| over the particles, for f = v, p, R; the largest of the three.
-double relative_difference(const std::vector<double>& a, const std::vector<double>& ref) {
-  const std::size_t n = ref.size() / 3;
-  double worst = 0.0;
-  for (std::size_t f = 0; f < 3; ++f) {
-    double diff = 0.0, scale = 0.0;
-    for (std::size_t i = f * n; i < (f + 1) * n; ++i) {
-      diff = std::max(diff, std::abs(a[i] - ref[i]));
-      scale = std::max(scale, std::abs(ref[i]));
-    }
-    worst = std::max(worst, diff / scale);
-  }
-  return worst;
+  return test::concatenated_fields(sim.store(), {"v", "p", "R"});
 }
 
 }  // namespace
@@ -170,7 +149,7 @@ TEST_CASE("splitting order: Lie first and Strang second", "[coupled][order]") {
     std::vector<double> dts, errs;
     for (double cfl : {0.2, 0.1, 0.05}) {
       dts.push_back(cfl);
-      errs.push_back(relative_difference(coupled_state(splitting, cfl), ref));
+      errs.push_back(test::relative_difference(coupled_state(splitting, cfl), ref));
     }
     const double order = test::fitted_order(dts, errs);
     std::cout << fmt::format("{} splitting: errors {:.3e} {:.3e} {:.3e}, observed order {:.2f}\n",
