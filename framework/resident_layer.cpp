@@ -240,7 +240,7 @@ class EngineFor final : public ResidentLayer::Engine {
     std::copy(sph_.neighbour_counts(), sph_.neighbour_counts() + n, host_.neighbours);
     const std::vector<char>& entered = gas_.entered_foam();
     for (std::size_t i = 0; i < n; ++i) {
-      host_.by_cell[i] = host_.by_x[i] = static_cast<int>(i);
+      host_.by_cell[i] = host_.slot[i] = host_.by_x[i] = static_cast<int>(i);
       host_.entered[i] = i < entered.size() ? entered[i] : 0;
     }
     scalars_ = {};

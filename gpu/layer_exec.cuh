@@ -11,27 +11,34 @@
 
 namespace bubbly::gpu {
 
-/// The tree reduction of one value per thread over the block (blockDim.x a power of two) in
-/// `shared` (blockDim.x doubles): the largest (Max) or the smallest, returned to every thread.
+/// The largest (Max) or the smallest of one value per thread over the block (blockDim.x a
+/// multiple of 32, at most 1024), returned to every thread, for one barrier: across each warp
+/// by shuffles, then every thread over the warps' results in `shared`. The results alternate
+/// between two halves of `shared` (2 x 32 doubles; `parity` flips per call, the same in every
+/// thread): a thread writes a half again only after the next call's barrier, which every
+/// reader of its last contents has passed. Exact in any order, as max and min are.
 template <bool Max>
-__device__ double block_extreme(double* shared, double m) {
-  shared[threadIdx.x] = m;
-  __syncthreads();
-  for (unsigned s = blockDim.x / 2; s > 0; s >>= 1) {
-    if (threadIdx.x < s) {
-      const double o = shared[threadIdx.x + s];
-      if (Max ? shared[threadIdx.x] < o : o < shared[threadIdx.x]) shared[threadIdx.x] = o;
-    }
-    __syncthreads();
+__device__ double block_extreme(double* shared, int& parity, double m) {
+  for (int lane_mask = 16; lane_mask > 0; lane_mask >>= 1) {
+    const double o = __shfl_xor_sync(0xffffffffu, m, lane_mask);
+    if (Max ? m < o : o < m) m = o;
   }
-  const double r = shared[0];
+  parity ^= 1;
+  double* half = shared + 32 * parity;
+  if ((threadIdx.x & 31u) == 0) half[threadIdx.x / 32] = m;
   __syncthreads();
+  double r = half[0];
+  for (unsigned w = 1; w < blockDim.x / 32; ++w) {
+    const double o = half[w];
+    if (Max ? r < o : o < r) r = o;
+  }
   return r;
 }
 
-/// The block size must be a power of two (the tree reductions).
+/// The block size must be a multiple of 32, at most 1024 (block_extreme).
 struct BlockExec {
-  double* shared;  ///< blockDim.x doubles of shared memory
+  double* shared;  ///< 64 doubles of shared memory
+  int parity = 0;  ///< block_extreme's half of `shared`
   unsigned long long counts[layer_stat_count] = {};
 
   template <class F>
@@ -47,17 +54,22 @@ struct BlockExec {
   }
   template <class F>
   __device__ double max(long n, double init, F&& f) {
-    return block_extreme<true>(shared, extreme_over<true>(threadIdx.x, blockDim.x, n, init, f));
+    return block_extreme<true>(shared, parity,
+                               extreme_over<true>(threadIdx.x, blockDim.x, n, init, f));
   }
   template <class F>
   __device__ double min(long n, double init, F&& f) {
-    return block_extreme<false>(shared, extreme_over<false>(threadIdx.x, blockDim.x, n, init, f));
+    return block_extreme<false>(shared, parity,
+                                extreme_over<false>(threadIdx.x, blockDim.x, n, init, f));
   }
   template <class F>
   __device__ void serial(F&& f) {
-    __syncthreads();
     if (threadIdx.x == 0) f();
     __syncthreads();
+  }
+  template <class F>
+  __device__ void lead(F&& f) {
+    if (threadIdx.x == 0) f();
   }
   __device__ void count(int slot, long long v) {
     counts[slot] += static_cast<unsigned long long>(v);
@@ -84,11 +96,12 @@ __device__ inline double from_ordered_key(unsigned long long k) {
   return __longlong_as_double(static_cast<long long>(b));
 }
 
-/// The block size must be a power of two; `slots` are three zeroed words of global memory.
+/// The block size as for BlockExec; `slots` are three zeroed words of global memory.
 struct GridExec {
-  double* shared;  ///< blockDim.x doubles of shared memory
+  double* shared;  ///< 64 doubles of shared memory
   unsigned long long* slots;
   int sequence = 0;  ///< reductions so far (the same in every thread)
+  int parity = 0;    ///< block_extreme's half of `shared`
   unsigned long long counts[layer_stat_count] = {};
 
   __device__ static void sync() { cooperative_groups::this_grid().sync(); }
@@ -96,13 +109,13 @@ struct GridExec {
     return blockIdx.x * static_cast<long>(blockDim.x) + threadIdx.x;
   }
   __device__ static long stride() { return static_cast<long>(gridDim.x) * blockDim.x; }
-  __device__ static bool lead() { return blockIdx.x == 0 && threadIdx.x == 0; }
+  __device__ static bool is_lead() { return blockIdx.x == 0 && threadIdx.x == 0; }
 
   /// The slot of the next reduction; the one after it is cleared now (its last readers read
   /// it before the previous grid sync).
   __device__ unsigned long long* next_slot() {
     unsigned long long* s = slots + sequence % 3;
-    if (lead()) slots[(sequence + 1) % 3] = 0;
+    if (is_lead()) slots[(sequence + 1) % 3] = 0;
     ++sequence;
     return s;
   }
@@ -127,18 +140,21 @@ struct GridExec {
   template <class F>
   __device__ double max(long n, double init, F&& f) {
     const double m = extreme_over<true>(first(), stride(), n, init, f);
-    return from_ordered_key(combine(ordered_key(block_extreme<true>(shared, m))));
+    return from_ordered_key(combine(ordered_key(block_extreme<true>(shared, parity, m))));
   }
   template <class F>
   __device__ double min(long n, double init, F&& f) {
     const double m = extreme_over<false>(first(), stride(), n, init, f);
-    return from_ordered_key(~combine(~ordered_key(block_extreme<false>(shared, m))));
+    return from_ordered_key(~combine(~ordered_key(block_extreme<false>(shared, parity, m))));
   }
   template <class F>
   __device__ void serial(F&& f) {
+    if (is_lead()) f();
     sync();
-    if (lead()) f();
-    sync();
+  }
+  template <class F>
+  __device__ void lead(F&& f) {
+    if (is_lead()) f();
   }
   __device__ void count(int slot, long long v) {
     counts[slot] += static_cast<unsigned long long>(v);

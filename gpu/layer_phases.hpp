@@ -125,9 +125,12 @@ BUBBLY_HD double extreme_over(long first, long stride, long n, double init, F&& 
 
 /// The host executor: every phase a plain loop, in index order. An executor provides
 /// for_each (a phase over n items, then a barrier), any / max / min (the same, reduced; the
-/// result is the same for every thread), serial (one thread, between barriers), count (the
-/// bubble counters, kept per thread and added into the totals by flush) and the atomics
-/// increment and lower.
+/// result is the same for every thread), serial (one thread, then a barrier), lead (one
+/// thread, no barrier: for writes that no other thread reads before the next barrier), count
+/// (the bubble counters, kept per thread and added into the totals by flush) and the atomics
+/// increment and lower. Every operation but lead ends in a barrier, so none needs one before
+/// it: a device step costs one barrier per phase, and the phases below avoid the ones they can
+/// (a grid-wide barrier costs microseconds).
 struct HostExec {
   unsigned long long counts[layer_stat_count] = {};
   template <class F>
@@ -151,6 +154,10 @@ struct HostExec {
   }
   template <class F>
   void serial(F&& f) {
+    f();
+  }
+  template <class F>
+  void lead(F&& f) {
     f();
   }
   void count(int slot, long long v) { counts[slot] += static_cast<unsigned long long>(v); }
@@ -183,12 +190,12 @@ BUBBLY_HD inline void candidate_range(const LayerArrays& A, long n, int i, long&
   while (e < n && A.cell[A.by_cell[e]] <= c + 1) ++e;
 }
 
-/// Odd-even transposition passes until `order` is sorted by less(a, b) (strict): from the
-/// last step's order it is usually one pass. Adjacent swaps of strictly unordered pairs keep
-/// equal keys in their previous order, so the result is the stable sort of the previous
-/// order, as the CPU's insertion sort gives it.
+/// Odd-even transposition passes until `order` is sorted by less(a, b) (strict), for an order
+/// found unsorted: from the last step's order it is usually one pass. Adjacent swaps of
+/// strictly unordered pairs keep equal keys in their previous order, so the result is the
+/// stable sort of the previous order, as the CPU's insertion sort gives it.
 template <class Exec, class Less>
-BUBBLY_HD void transposition_sort(Exec& ex, int* order, long n, Less less) {
+BUBBLY_HD void transposition_passes(Exec& ex, int* order, long n, Less less) {
   while (true) {
     bool swapped = false;
     for (int parity = 0; parity < 2; ++parity)
@@ -202,6 +209,13 @@ BUBBLY_HD void transposition_sort(Exec& ex, int* order, long n, Less less) {
       }) || swapped;
     if (!swapped) break;
   }
+}
+
+/// The same from any order: one check, which is all a sorted order costs.
+template <class Exec, class Less>
+BUBBLY_HD void transposition_sort(Exec& ex, int* order, long n, Less less) {
+  if (ex.any(n - 1, [&](long s) { return less(order[s + 1], order[s]); }))
+    transposition_passes(ex, order, n, less);
 }
 
 }  // namespace detail
@@ -237,9 +251,10 @@ BUBBLY_HD inline void layer_switch_stage(Exec& ex, const LayerModel<Kernel, Medi
 }
 
 /// The bubble step over [t, t + dt] (GasPhaseOperator::advance): every stage-1 particle's
-/// rho-frozen system integrated by Method, stage-3 K by its law.
+/// rho-frozen system integrated by Method, stage-3 K by its law. Returns whether a bubble
+/// failed (the same in every thread).
 template <class Method, class Exec, class Kernel, class Medium>
-BUBBLY_HD void layer_bubbles(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
+BUBBLY_HD bool layer_bubbles(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
                              double t, double dt) {
   static_assert(Medium::size == 2, "the layer carries (R, R') per particle");
   ex.for_each(M.n, [&](long i) {
@@ -268,16 +283,19 @@ BUBBLY_HD void layer_bubbles(Exec& ex, const LayerModel<Kernel, Medium>& M, cons
       A.K[i] = stage3_concentration(M.hyperbolic, A.K3[i], A.Kdot[i], t + dt - A.t3[i], M.k_cap);
     }
   });
-  // A failed bubble ends the run (BubbleBatch::advance): the lowest index is reported.
-  ex.serial([&] {
-    const int i = A.s->bubble_failed;
-    if (A.s->failure == failure_none && i < static_cast<int>(M.n)) {
-      A.s->failure = failure_bubble;
-      A.s->failure_particle = i;
-      A.s->failure_t = A.bubble_t[i];
-      A.s->failure_status = A.bubble_status[i];
-    }
+  // A failed bubble ends the run (BubbleBatch::advance): the lowest index is reported. The
+  // phase's barrier has made the lowest index final; no thread lowers it again before the
+  // next bubble phase, several barriers on.
+  const int failed = A.s->bubble_failed;
+  if (failed >= static_cast<int>(M.n)) return false;
+  ex.lead([&] {
+    if (A.s->failure != failure_none) return;
+    A.s->failure = failure_bubble;
+    A.s->failure_particle = failed;
+    A.s->failure_t = A.bubble_t[failed];
+    A.s->failure_status = A.bubble_status[failed];
   });
+  return true;
 }
 
 /// The cell list of the current positions (CellList<1>::build): the frame, each particle's
@@ -287,20 +305,33 @@ BUBBLY_HD void layer_cells(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
   const long n = M.n;
   const double lo = ex.min(n, A.x[0], [&](long i) { return A.x[i]; });
   const double hi = ex.max(n, A.x[0], [&](long i) { return A.x[i]; });
-  ex.serial([&] {
-    A.s->inv_cell = 1.0 / M.radius;
-    A.s->origin = lo;
+  // Every thread has lo and hi, so every thread works out the frame; one keeps it for the
+  // phases that read it from the scalars.
+  const double inv_cell = 1.0 / M.radius, origin = lo;
+  const long dims = static_cast<long>(std::floor((hi - lo) * inv_cell)) + 1;
+  ex.lead([&] {
+    A.s->inv_cell = inv_cell;
+    A.s->origin = origin;
     A.s->x_hi = hi;
-    A.s->dims = static_cast<long>(std::floor((hi - lo) * A.s->inv_cell)) + 1;
+    A.s->dims = dims;
   });
-  const double origin = A.s->origin, inv_cell = A.s->inv_cell;
-  const long dims = A.s->dims;
-  ex.for_each(n, [&](long i) {
-    A.cell[i] = static_cast<int>(detail::cell_of(A.x[i], origin, inv_cell, dims));
+  // Each particle's cell, and in the same phase whether the last order is still sorted:
+  // the item at sorted position s works out its successor's cell itself rather than read it.
+  const auto cell = [&](int i) {
+    return static_cast<int>(detail::cell_of(A.x[i], origin, inv_cell, dims));
+  };
+  const auto before = [](int ca, int a, int cb, int b) { return ca < cb || (ca == cb && a < b); };
+  const bool unsorted = ex.any(n, [&](long s) {
+    const int i = A.by_cell[s], ci = cell(i);
+    A.cell[i] = ci;
+    if (s + 1 == n) return false;
+    const int j = A.by_cell[s + 1];
+    return before(cell(j), j, ci, i);
   });
-  detail::transposition_sort(ex, A.by_cell, n, [&](int a, int b) {
-    return A.cell[a] < A.cell[b] || (A.cell[a] == A.cell[b] && a < b);
-  });
+  // Sorted, the order and the places in it (slot, kept its inverse) stand as they are.
+  if (!unsorted) return;
+  detail::transposition_passes(ex, A.by_cell, n,
+                               [&](int a, int b) { return before(A.cell[a], a, A.cell[b], b); });
   ex.for_each(n, [&](long s) { A.slot[A.by_cell[s]] = static_cast<int>(s); });
 }
 
@@ -315,7 +346,7 @@ BUBBLY_HD void layer_prepare(Exec& ex, const LayerModel<Kernel, Medium>& M, cons
     A.inv_rho2[i] = inv_rho2;
     return A.c[i];
   });
-  ex.serial([&] { A.s->c_max = c_max; });
+  ex.lead([&] { A.s->c_max = c_max; });
 }
 
 /// The momentum and continuity sweep with the wall and the outer surface
@@ -324,6 +355,20 @@ template <class Exec, class Kernel, class Medium>
 BUBBLY_HD void layer_sweep(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A) {
   const long n = M.n;
   const auto& rule = M.pair;
+  // The mirror wall: the particles within the kernel's reach of x = 0, in the cell list's
+  // order (CellList::for_each_below), listed by the thread that keeps the frame, before its
+  // share of the pair sweep; the sweep's barrier makes the list visible.
+  ex.lead([&] {
+    long reach = static_cast<long>((M.radius - A.s->origin) * A.s->inv_cell);
+    if (reach > A.s->dims - 1) reach = A.s->dims - 1;
+    int count = 0;
+    if (reach >= 0)
+      for (long s = 0; s < n && A.cell[A.by_cell[s]] <= reach; ++s) {
+        const int j = A.by_cell[s];
+        if (A.x[j] < M.radius) A.near[count++] = j;
+      }
+    A.s->near_count = count;
+  });
   const double mu_max = ex.max(n, 0.0, [&](long il) {
     const int i = static_cast<int>(il);
     double a[1] = {0.0}, drho = 0.0, mu = 0.0;
@@ -347,20 +392,8 @@ BUBBLY_HD void layer_sweep(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
     A.drho[i] = drho;
     return mu;
   });
-  // The mirror wall: the particles within the kernel's reach of x = 0, in the cell list's
-  // order (CellList::for_each_below), and each one's pull from their images.
-  ex.serial([&] {
-    A.s->mu_max = mu_max;
-    long reach = static_cast<long>((M.radius - A.s->origin) * A.s->inv_cell);
-    if (reach > A.s->dims - 1) reach = A.s->dims - 1;
-    int count = 0;
-    if (reach >= 0)
-      for (long s = 0; s < n && A.cell[A.by_cell[s]] <= reach; ++s) {
-        const int j = A.by_cell[s];
-        if (A.x[j] < M.radius) A.near[count++] = j;
-      }
-    A.s->near_count = count;
-  });
+  ex.lead([&] { A.s->mu_max = mu_max; });
+  // Each wall particle's pull from the images.
   const int near_count = A.s->near_count;
   ex.for_each(near_count, [&](long k) {
     const int i = A.near[k];
@@ -436,7 +469,7 @@ BUBBLY_HD void layer_hydro(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
     layer_cells(ex, M, A);
     layer_prepare(ex, M, A);
     layer_sweep(ex, M, A);
-    ex.serial([&] { A.s->have_rates = 1; });
+    ex.lead([&] { A.s->have_rates = 1; });
   }
   const double half = 0.5 * dt;
   ex.for_each(M.n, [&](long i) {
@@ -447,7 +480,7 @@ BUBBLY_HD void layer_hydro(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
   layer_cells(ex, M, A);
   layer_prepare(ex, M, A);
   layer_sweep(ex, M, A);
-  ex.serial([&] {
+  ex.lead([&] {  // the thread that summed the forces
     A.s->impulse += dt * A.s->wall_force;
     A.s->ambient_impulse += dt * A.s->ambient_force;
     A.s->ambient_work += dt * A.s->ambient_power;
@@ -457,17 +490,15 @@ BUBBLY_HD void layer_hydro(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
     A.rho[i] = A.rho0[i] + dt * A.drho[i];
     return !sph_admissible(A.rho[i], A.v[i]);
   });
-  ex.serial([&] { A.s->invalid = invalid ? 1 : 0; });
+  ex.lead([&] { A.s->invalid = invalid ? 1 : 0; });
 }
 
-/// After a complete step (GasPhaseOperator::finish_step at the new time t): the closure at
-/// the end state, stage 1 -> 2, the rate of K and its filter, stage 2 <-> 3.
+/// After a complete step (GasPhaseOperator::finish_step at the new time t, step `step`): the
+/// closure at the end state, stage 1 -> 2, the rate of K and its filter, stage 2 <-> 3.
 template <class Exec, class Kernel, class Medium>
-BUBBLY_HD void layer_finish_gas(Exec& ex, const LayerModel<Kernel, Medium>& M,
-                                const LayerArrays& A) {
+BUBBLY_HD void layer_finish_gas(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
+                                double t, long step) {
   const long n = M.n;
-  const double t = A.s->t;
-  const long step = A.s->steps;
   const double weight = rate_filter_weight(t - A.s->t_last, M.rate_window);
   const bool foam = ex.any(n, [&](long i) {
     layer_closure(M, A, i);
@@ -475,11 +506,11 @@ BUBBLY_HD void layer_finish_gas(Exec& ex, const LayerModel<Kernel, Medium>& M,
       layer_switch_stage(ex, M, A, i, stage_foam, t, step, 0);
     return A.stage[i] == stage_foam;
   });
-  ex.serial([&] { A.s->t_last = t; });
+  ex.lead([&] { A.s->t_last = t; });  // read at the next step, after this one's barriers
   if (foam && !M.continuity_rate) {
     if (!A.s->by_x_ready) {
       ex.for_each(n, [&](long i) { A.by_x[i] = static_cast<int>(i); });
-      ex.serial([&] { A.s->by_x_ready = 1; });
+      ex.lead([&] { A.s->by_x_ready = 1; });
     }
     detail::transposition_sort(ex, A.by_x, n, [&](int a, int b) { return A.x[a] < A.x[b]; });
     ex.for_each(n, [&](long k) {
@@ -533,7 +564,7 @@ BUBBLY_HD void layer_check(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
 template <class Method, class Exec, class Kernel, class Medium>
 BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
                             double target, double t_stop, long max_steps, StepRule rule) {
-  ex.serial([&] { A.s->stopped_for_events = 0; });
+  ex.lead([&] { A.s->stopped_for_events = 0; });
   while (true) {
     const double t = A.s->t;
     const long steps = A.s->steps;
@@ -541,7 +572,7 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
       break;
     if (A.s->event_count + 2 * static_cast<unsigned long long>(M.n) >
         static_cast<unsigned long long>(A.event_capacity)) {
-      ex.serial([&] { A.s->stopped_for_events = 1; });
+      ex.lead([&] { A.s->stopped_for_events = 1; });
       break;
     }
     double stable = sph_stable_step(M.cfl, M.pair.h, A.s->c_max, A.s->mu_max, M.pair.av);
@@ -557,22 +588,20 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
     const NextStep next = next_step(rule, stable, t, target, steps, A.s->last_dt);
     const double dt = next.dt;
     if (M.strang) {
-      layer_bubbles<Method>(ex, M, A, t, 0.5 * dt);
-      if (A.s->failure != failure_none) break;
+      if (layer_bubbles<Method>(ex, M, A, t, 0.5 * dt)) break;
       layer_hydro(ex, M, A, dt);
-      layer_bubbles<Method>(ex, M, A, t + 0.5 * dt, 0.5 * dt);
+      if (layer_bubbles<Method>(ex, M, A, t + 0.5 * dt, 0.5 * dt)) break;
     } else {
-      layer_bubbles<Method>(ex, M, A, t, dt);
-      if (A.s->failure != failure_none) break;
+      if (layer_bubbles<Method>(ex, M, A, t, dt)) break;
       layer_hydro(ex, M, A, dt);
     }
-    if (A.s->failure != failure_none) break;
-    ex.serial([&] {
-      A.s->t = next.lands ? target : t + dt;
+    const double t_new = next.lands ? target : t + dt;
+    ex.lead([&] {  // read at the loop's head, after the barriers of the step's end
+      A.s->t = t_new;
       A.s->last_dt = dt;
       A.s->steps = steps + 1;
     });
-    layer_finish_gas(ex, M, A);
+    layer_finish_gas(ex, M, A, t_new, steps + 1);
     layer_check(ex, M, A);
     if (next.lands) break;
   }
