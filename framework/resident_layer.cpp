@@ -217,8 +217,8 @@ class EngineFor final : public ResidentLayer::Engine {
       doubles_[k].assign(n, 0.0);
       *doubles[k] = doubles_[k].data();
     }
-    int** ints[] = {&a.neighbours, &a.cell,    &a.by_cell, &a.slot,
-                    &a.by_x,       &a.entered, &a.near,    &a.bubble_status};
+    int** ints[] = {&a.neighbours, &a.cell,    &a.by_cell,      &a.slot,
+                    &a.by_x,       &a.entered, &a.bubble_status};
     ints_.resize(std::size(ints));
     for (std::size_t k = 0; k < std::size(ints); ++k) {
       ints_[k].assign(n, 0);

@@ -11,20 +11,28 @@
 
 namespace bubbly::gpu {
 
+/// Doubles of shared memory a block reduction needs: two halves of 2 x 32.
+inline constexpr int block_reduction_doubles = 128;
+
+/// The half of `shared` for the next block reduction. The halves alternate (`parity` flips
+/// per call, the same in every thread): a thread writes a half again only after the next
+/// call's barrier, which every reader of its last contents has passed.
+__device__ inline double* next_half(double* shared, int& parity) {
+  parity ^= 1;
+  return shared + 64 * parity;
+}
+
 /// The largest (Max) or the smallest of one value per thread over the block (blockDim.x a
 /// multiple of 32, at most 1024), returned to every thread, for one barrier: across each warp
-/// by shuffles, then every thread over the warps' results in `shared`. The results alternate
-/// between two halves of `shared` (2 x 32 doubles; `parity` flips per call, the same in every
-/// thread): a thread writes a half again only after the next call's barrier, which every
-/// reader of its last contents has passed. Exact in any order, as max and min are.
+/// by shuffles, then every thread over the warps' results. Exact in any order, as max and
+/// min are.
 template <bool Max>
 __device__ double block_extreme(double* shared, int& parity, double m) {
   for (int lane_mask = 16; lane_mask > 0; lane_mask >>= 1) {
     const double o = __shfl_xor_sync(0xffffffffu, m, lane_mask);
     if (Max ? m < o : o < m) m = o;
   }
-  parity ^= 1;
-  double* half = shared + 32 * parity;
+  double* half = next_half(shared, parity);
   if ((threadIdx.x & 31u) == 0) half[threadIdx.x / 32] = m;
   __syncthreads();
   double r = half[0];
@@ -35,9 +43,25 @@ __device__ double block_extreme(double* shared, int& parity, double m) {
   return r;
 }
 
+/// The same for two maxima at once.
+__device__ inline MaxPair block_max_pair(double* shared, int& parity, MaxPair m) {
+  for (int lane_mask = 16; lane_mask > 0; lane_mask >>= 1)
+    raise_pair(m, {__shfl_xor_sync(0xffffffffu, m.a, lane_mask),
+                   __shfl_xor_sync(0xffffffffu, m.b, lane_mask)});
+  double* half = next_half(shared, parity);
+  if ((threadIdx.x & 31u) == 0) {
+    half[threadIdx.x / 32] = m.a;
+    half[32 + threadIdx.x / 32] = m.b;
+  }
+  __syncthreads();
+  MaxPair r{half[0], half[32]};
+  for (unsigned w = 1; w < blockDim.x / 32; ++w) raise_pair(r, {half[w], half[32 + w]});
+  return r;
+}
+
 /// The block size must be a multiple of 32, at most 1024 (block_extreme).
 struct BlockExec {
-  double* shared;  ///< 64 doubles of shared memory
+  double* shared;  ///< block_reduction_doubles of shared memory
   int parity = 0;  ///< block_extreme's half of `shared`
   unsigned long long counts[layer_stat_count] = {};
 
@@ -61,6 +85,10 @@ struct BlockExec {
   __device__ double min(long n, double init, F&& f) {
     return block_extreme<false>(shared, parity,
                                 extreme_over<false>(threadIdx.x, blockDim.x, n, init, f));
+  }
+  template <class F>
+  __device__ MaxPair max_pair(long n, MaxPair init, F&& f) {
+    return block_max_pair(shared, parity, max_pair_over(threadIdx.x, blockDim.x, n, init, f));
   }
   template <class F>
   __device__ void serial(F&& f) {
@@ -96,9 +124,10 @@ __device__ inline double from_ordered_key(unsigned long long k) {
   return __longlong_as_double(static_cast<long long>(b));
 }
 
-/// The block size as for BlockExec; `slots` are three zeroed words of global memory.
+/// The block size as for BlockExec; `slots` are grid_reduction_slots zeroed words of global
+/// memory.
 struct GridExec {
-  double* shared;  ///< 64 doubles of shared memory
+  double* shared;  ///< block_reduction_doubles of shared memory
   unsigned long long* slots;
   int sequence = 0;  ///< reductions so far (the same in every thread)
   int parity = 0;    ///< block_extreme's half of `shared`
@@ -111,11 +140,14 @@ struct GridExec {
   __device__ static long stride() { return static_cast<long>(gridDim.x) * blockDim.x; }
   __device__ static bool is_lead() { return blockIdx.x == 0 && threadIdx.x == 0; }
 
-  /// The slot of the next reduction; the one after it is cleared now (its last readers read
-  /// it before the previous grid sync).
+  /// The two words of the next reduction, of three such pairs in turn; the pair after it is
+  /// cleared now (its last readers read it before the previous grid sync).
   __device__ unsigned long long* next_slot() {
-    unsigned long long* s = slots + sequence % 3;
-    if (is_lead()) slots[(sequence + 1) % 3] = 0;
+    unsigned long long* s = slots + 2 * (sequence % 3);
+    if (is_lead()) {
+      unsigned long long* after = slots + 2 * ((sequence + 1) % 3);
+      after[0] = after[1] = 0;
+    }
     ++sequence;
     return s;
   }
@@ -125,6 +157,14 @@ struct GridExec {
     if (threadIdx.x == 0) atomicMax(slot, key);
     sync();
     return *static_cast<volatile unsigned long long*>(slot);
+  }
+  /// The same for two keys, in one grid sync.
+  __device__ void combine(unsigned long long& a, unsigned long long& b) {
+    unsigned long long* slot = next_slot();
+    if (threadIdx.x == 0) atomicMax(slot, a), atomicMax(slot + 1, b);
+    sync();
+    a = static_cast<volatile unsigned long long*>(slot)[0];
+    b = static_cast<volatile unsigned long long*>(slot)[1];
   }
   template <class F>
   __device__ void for_each(long n, F&& f) {
@@ -146,6 +186,13 @@ struct GridExec {
   __device__ double min(long n, double init, F&& f) {
     const double m = extreme_over<false>(first(), stride(), n, init, f);
     return from_ordered_key(~combine(~ordered_key(block_extreme<false>(shared, parity, m))));
+  }
+  template <class F>
+  __device__ MaxPair max_pair(long n, MaxPair init, F&& f) {
+    const MaxPair m = block_max_pair(shared, parity, max_pair_over(first(), stride(), n, init, f));
+    unsigned long long a = ordered_key(m.a), b = ordered_key(m.b);
+    combine(a, b);
+    return {from_ordered_key(a), from_ordered_key(b)};
   }
   template <class F>
   __device__ void serial(F&& f) {

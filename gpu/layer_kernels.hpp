@@ -21,8 +21,8 @@ template <class Variant, class Kernel>
 void launch_synchronise(const LayerModel<Kernel, IkwParticleSystem>* models,
                         const LayerArrays* arrays, int layers, bool stale);
 
-/// The same for one large layer over a cooperative grid (GridExec); `slots` are three words of
-/// device memory, zeroed before the call.
+/// The same for one large layer over a cooperative grid (GridExec); `slots` are
+/// grid_reduction_slots words of device memory, zeroed before the call.
 template <class Variant, class Kernel>
 cudaError_t launch_run_grid(ode::Method method, const LayerModel<Kernel, IkwParticleSystem>* models,
                             const LayerArrays* arrays, long n, unsigned long long* slots,

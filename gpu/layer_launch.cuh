@@ -17,7 +17,7 @@ __global__ void __launch_bounds__(layer_block_size)
     run_layers_kernel(const LayerModel<Kernel, Medium>* __restrict__ models,
                       const LayerArrays* __restrict__ arrays, double target, double t_stop,
                       long max_steps, StepRule rule) {
-  __shared__ double shared[64];
+  __shared__ double shared[block_reduction_doubles];
   BlockExec ex{shared};
   layer_run_to<Method>(ex, models[blockIdx.x], arrays[blockIdx.x], target, t_stop, max_steps, rule);
 }
@@ -26,7 +26,7 @@ template <class Variant, class Kernel, class Medium>
 __global__ void __launch_bounds__(layer_block_size)
     synchronise_layers_kernel(const LayerModel<Kernel, Medium>* __restrict__ models,
                               const LayerArrays* __restrict__ arrays, bool stale) {
-  __shared__ double shared[64];
+  __shared__ double shared[block_reduction_doubles];
   BlockExec ex{shared};
   layer_synchronise(ex, models[blockIdx.x], arrays[blockIdx.x], stale);
 }
@@ -36,7 +36,7 @@ __global__ void __launch_bounds__(layer_block_size)
     run_layer_grid_kernel(const LayerModel<Kernel, Medium>* __restrict__ models,
                           const LayerArrays* __restrict__ arrays, unsigned long long* slots,
                           double target, double t_stop, long max_steps, StepRule rule) {
-  __shared__ double shared[64];
+  __shared__ double shared[block_reduction_doubles];
   GridExec ex{shared, slots};
   layer_run_to<Method>(ex, models[0], arrays[0], target, t_stop, max_steps, rule);
 }
@@ -46,7 +46,7 @@ __global__ void __launch_bounds__(layer_block_size)
     synchronise_layer_grid_kernel(const LayerModel<Kernel, Medium>* __restrict__ models,
                                   const LayerArrays* __restrict__ arrays, unsigned long long* slots,
                                   bool stale) {
-  __shared__ double shared[64];
+  __shared__ double shared[block_reduction_doubles];
   GridExec ex{shared, slots};
   layer_synchronise(ex, models[0], arrays[0], stale);
 }

@@ -103,7 +103,7 @@ struct LayerArrays {
   double *x, *v, *m, *rho, *p, *c, *R, *Rdot, *h_bubble, *stage, *K, *p_gas, *K3, *t3, *Kdot;
   // The operators' own state and scratch.
   double *acc, *drho, *pr2, *inv_rho2, *x0, *v0, *rho0, *rate, *near_force;
-  int *neighbours, *cell, *by_cell, *slot, *by_x, *entered, *near;
+  int *neighbours, *cell, *by_cell, *slot, *by_x, *entered;
   double* bubble_t;    ///< time a failed bubble reached
   int* bubble_status;  ///< its ode::Status
   StageEvent* events;
@@ -123,14 +123,37 @@ BUBBLY_HD double extreme_over(long first, long stride, long n, double init, F&& 
   return m;
 }
 
+/// Words of global memory the grid executor's reductions take turns in (three pairs).
+inline constexpr int grid_reduction_slots = 6;
+
+/// Two values reduced together, each to its largest (max_pair), for one barrier: a minimum
+/// is the negated maximum of the negated values, exactly, and a flag is a 0 or 1.
+struct MaxPair {
+  double a, b;
+};
+
+/// The larger of m and x in each value, NaN values of x skipped as std::max(m, x) skips them.
+BUBBLY_HD inline void raise_pair(MaxPair& m, const MaxPair& x) {
+  if (m.a < x.a) m.a = x.a;
+  if (m.b < x.b) m.b = x.b;
+}
+
+/// max_pair's share of one executor thread (extreme_over for two values).
+template <class F>
+BUBBLY_HD MaxPair max_pair_over(long first, long stride, long n, MaxPair init, F&& f) {
+  MaxPair m = init;
+  for (long i = first; i < n; i += stride) raise_pair(m, f(i));
+  return m;
+}
+
 /// The host executor: every phase a plain loop, in index order. An executor provides
 /// for_each (a phase over n items, then a barrier), any / max / min (the same, reduced; the
-/// result is the same for every thread), serial (one thread, then a barrier), lead (one
-/// thread, no barrier: for writes that no other thread reads before the next barrier), count
-/// (the bubble counters, kept per thread and added into the totals by flush) and the atomics
-/// increment and lower. Every operation but lead ends in a barrier, so none needs one before
-/// it: a device step costs one barrier per phase, and the phases below avoid the ones they can
-/// (a grid-wide barrier costs microseconds).
+/// result is the same for every thread), max_pair (two maxima at once), serial (one thread, then a
+/// barrier), lead (one thread, no barrier: for writes that no other thread reads before the next
+/// barrier), count (the bubble counters, kept per thread and added into the totals by flush) and
+/// the atomics increment and lower. Every operation but lead ends in a barrier, so none needs one
+/// before it: a device step costs one barrier per phase, and the phases below avoid the ones they
+/// can (a grid-wide barrier costs microseconds).
 struct HostExec {
   unsigned long long counts[layer_stat_count] = {};
   template <class F>
@@ -151,6 +174,10 @@ struct HostExec {
   template <class F>
   double min(long n, double init, F&& f) {
     return extreme_over<false>(0, 1, n, init, f);
+  }
+  template <class F>
+  MaxPair max_pair(long n, MaxPair init, F&& f) {
+    return max_pair_over(0, 1, n, init, f);
   }
   template <class F>
   void serial(F&& f) {
@@ -231,6 +258,15 @@ BUBBLY_HD inline void layer_closure(const LayerModel<Kernel, Medium>& M, const L
   A.p_gas[i] = q.p_gas;
 }
 
+/// The ring rate of particle i's bubble (bubble_ring_rate) if it bounds the step: a stage-1
+/// particle where the bound is on; else 0.
+template <class Kernel, class Medium>
+BUBBLY_HD inline double layer_ring_rate(const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
+                                        long i) {
+  if (!(M.ring_phase > 0.0) || A.stage[i] != stage_bubbly) return 0.0;
+  return bubble_ring_rate(M.law.medium.at_density(A.rho[i]), A.R[i], A.Rdot[i]);
+}
+
 /// A stage change of particle i at time t (GasPhaseOperator::switch_stage), recorded.
 template <class Exec, class Kernel, class Medium>
 BUBBLY_HD inline void layer_switch_stage(Exec& ex, const LayerModel<Kernel, Medium>& M,
@@ -250,42 +286,46 @@ BUBBLY_HD inline void layer_switch_stage(Exec& ex, const LayerModel<Kernel, Medi
                       p_before, A.p[i]};
 }
 
-/// The bubble step over [t, t + dt] (GasPhaseOperator::advance): every stage-1 particle's
-/// rho-frozen system integrated by Method, stage-3 K by its law. Returns whether a bubble
-/// failed (the same in every thread).
+/// The bubble step of particle i over [t, t + dt] (GasPhaseOperator::advance): a stage-1
+/// particle's rho-frozen system integrated by Method, stage-3 K by its law. A failure is
+/// recorded for layer_bubble_failure to report.
 template <class Method, class Exec, class Kernel, class Medium>
-BUBBLY_HD bool layer_bubbles(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
-                             double t, double dt) {
+BUBBLY_HD void layer_bubble(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
+                            long i, double t, double dt) {
   static_assert(Medium::size == 2, "the layer carries (R, R') per particle");
-  ex.for_each(M.n, [&](long i) {
-    if (A.stage[i] == stage_bubbly) {
-      const Medium sys = M.law.medium.at_density(A.rho[i]);
-      double y[Medium::size] = {A.R[i], A.Rdot[i]};
-      double h = A.h_bubble[i];
-      ode::Stats st;
-      const ode::Outcome o = Method::integrate(sys, t, t + dt, y, h, M.tol, M.ctl, st);
-      A.R[i] = y[0];
-      A.Rdot[i] = y[1];
-      A.h_bubble[i] = h;
-      ex.count(layer_steps, st.steps);
-      ex.count(layer_rejected, st.rejected);
-      ex.count(layer_rhs, st.rhs_evals);
-      ex.count(layer_jac, st.jac_evals);
-      ex.count(layer_lu, st.lu_decompositions);
-      ex.count(layer_newton, st.newton_iterations);
-      if (o.status != ode::Status::ok) {
-        A.bubble_t[i] = o.t;
-        A.bubble_status[i] = static_cast<int>(o.status);
-        ex.lower(&A.s->bubble_failed, static_cast<int>(i));
-      }
-    } else if (A.stage[i] == stage_lone) {
-      // Stage 3: K by its law, exactly (not integrated), from the moment the stage began.
-      A.K[i] = stage3_concentration(M.hyperbolic, A.K3[i], A.Kdot[i], t + dt - A.t3[i], M.k_cap);
+  if (A.stage[i] == stage_bubbly) {
+    const Medium sys = M.law.medium.at_density(A.rho[i]);
+    double y[Medium::size] = {A.R[i], A.Rdot[i]};
+    double h = A.h_bubble[i];
+    ode::Stats st;
+    const ode::Outcome o = Method::integrate(sys, t, t + dt, y, h, M.tol, M.ctl, st);
+    A.R[i] = y[0];
+    A.Rdot[i] = y[1];
+    A.h_bubble[i] = h;
+    ex.count(layer_steps, st.steps);
+    ex.count(layer_rejected, st.rejected);
+    ex.count(layer_rhs, st.rhs_evals);
+    ex.count(layer_jac, st.jac_evals);
+    ex.count(layer_lu, st.lu_decompositions);
+    ex.count(layer_newton, st.newton_iterations);
+    if (o.status != ode::Status::ok) {
+      A.bubble_t[i] = o.t;
+      A.bubble_status[i] = static_cast<int>(o.status);
+      ex.lower(&A.s->bubble_failed, static_cast<int>(i));
     }
-  });
-  // A failed bubble ends the run (BubbleBatch::advance): the lowest index is reported. The
-  // phase's barrier has made the lowest index final; no thread lowers it again before the
-  // next bubble phase, several barriers on.
+  } else if (A.stage[i] == stage_lone) {
+    // Stage 3: K by its law, exactly (not integrated), from the moment the stage began.
+    A.K[i] = stage3_concentration(M.hyperbolic, A.K3[i], A.Kdot[i], t + dt - A.t3[i], M.k_cap);
+  }
+}
+
+/// After the barrier that ends a phase of bubble steps: whether a bubble failed (the same in
+/// every thread), which ends the run (BubbleBatch::advance), the lowest index reported. The
+/// barrier has made the lowest index final; no thread lowers it again before the next bubble
+/// phase, several barriers on.
+template <class Exec, class Kernel, class Medium>
+BUBBLY_HD bool layer_bubble_failure(Exec& ex, const LayerModel<Kernel, Medium>& M,
+                                    const LayerArrays& A) {
   const int failed = A.s->bubble_failed;
   if (failed >= static_cast<int>(M.n)) return false;
   ex.lead([&] {
@@ -298,13 +338,43 @@ BUBBLY_HD bool layer_bubbles(Exec& ex, const LayerModel<Kernel, Medium>& M, cons
   return true;
 }
 
-/// The cell list of the current positions (CellList<1>::build): the frame, each particle's
-/// cell, the particles sorted by (cell, index) and each one's place in that order.
+/// The bubble step of every particle over [t, t + dt], one phase; whether a bubble failed.
+template <class Method, class Exec, class Kernel, class Medium>
+BUBBLY_HD bool layer_bubbles(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
+                             double t, double dt) {
+  ex.for_each(M.n, [&](long i) { layer_bubble<Method>(ex, M, A, i, t, dt); });
+  return layer_bubble_failure(ex, M, A);
+}
+
+/// The extremes of x taken in the phase that moves the particles (or their own phase), as
+/// max_pair gives them: {max of -x, max of x}, from -inf.
+BUBBLY_HD inline MaxPair no_positions() { return {-INFINITY, -INFINITY}; }
+
+/// The pressure of particle i at its state for a momentum sweep (SphHydro::prepare_momentum):
+/// the closure and P/rho^2; returns its signal speed.
+template <class Kernel, class Medium>
+BUBBLY_HD inline double layer_prepare_one(const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
+                                          long i) {
+  layer_closure(M, A, i);
+  const double inv_rho2 = 1.0 / (A.rho[i] * A.rho[i]);
+  A.pr2[i] = (A.p[i] - M.pressure_reference) * inv_rho2;
+  A.inv_rho2[i] = inv_rho2;
+  return A.c[i];
+}
+
+/// The cell list of the current positions (CellList<1>::build), whose extremes `x_range`
+/// are given: the frame, each particle's cell, the particles sorted by (cell, index) and each
+/// one's place in that order; and in the phase that bins them, the pressure for the sweep
+/// (layer_prepare_one) and the fastest signal speed.
 template <class Exec, class Kernel, class Medium>
-BUBBLY_HD void layer_cells(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A) {
+BUBBLY_HD void layer_cells(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
+                           MaxPair x_range) {
   const long n = M.n;
-  const double lo = ex.min(n, A.x[0], [&](long i) { return A.x[i]; });
-  const double hi = ex.max(n, A.x[0], [&](long i) { return A.x[i]; });
+  // min and max from x[0], as std::min and std::max over the positions take them (a NaN
+  // x[0] stays; other NaN values are skipped).
+  double lo = A.x[0], hi = A.x[0];
+  if (-x_range.a < lo) lo = -x_range.a;
+  if (hi < x_range.b) hi = x_range.b;
   // Every thread has lo and hi, so every thread works out the frame; one keeps it for the
   // phases that read it from the scalars.
   const double inv_cell = 1.0 / M.radius, origin = lo;
@@ -321,32 +391,19 @@ BUBBLY_HD void layer_cells(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
     return static_cast<int>(detail::cell_of(A.x[i], origin, inv_cell, dims));
   };
   const auto before = [](int ca, int a, int cb, int b) { return ca < cb || (ca == cb && a < b); };
-  const bool unsorted = ex.any(n, [&](long s) {
+  const MaxPair r = ex.max_pair(n, {0.0, 0.0}, [&](long s) {
     const int i = A.by_cell[s], ci = cell(i);
     A.cell[i] = ci;
-    if (s + 1 == n) return false;
-    const int j = A.by_cell[s + 1];
-    return before(cell(j), j, ci, i);
+    const double c = layer_prepare_one(M, A, i);
+    const int j = s + 1 < n ? A.by_cell[s + 1] : -1;
+    return MaxPair{j >= 0 && before(cell(j), j, ci, i) ? 1.0 : 0.0, c};
   });
+  ex.lead([&] { A.s->c_max = r.b; });
   // Sorted, the order and the places in it (slot, kept its inverse) stand as they are.
-  if (!unsorted) return;
+  if (r.a == 0.0) return;
   detail::transposition_passes(ex, A.by_cell, n,
                                [&](int a, int b) { return before(A.cell[a], a, A.cell[b], b); });
   ex.for_each(n, [&](long s) { A.slot[A.by_cell[s]] = static_cast<int>(s); });
-}
-
-/// Pressure at the current state for a momentum sweep (SphHydro::prepare_momentum): the
-/// closure, P/rho^2 and the fastest signal speed.
-template <class Exec, class Kernel, class Medium>
-BUBBLY_HD void layer_prepare(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A) {
-  const double c_max = ex.max(M.n, 0.0, [&](long i) {
-    layer_closure(M, A, i);
-    const double inv_rho2 = 1.0 / (A.rho[i] * A.rho[i]);
-    A.pr2[i] = (A.p[i] - M.pressure_reference) * inv_rho2;
-    A.inv_rho2[i] = inv_rho2;
-    return A.c[i];
-  });
-  ex.lead([&] { A.s->c_max = c_max; });
 }
 
 /// The momentum and continuity sweep with the wall and the outer surface
@@ -355,18 +412,23 @@ template <class Exec, class Kernel, class Medium>
 BUBBLY_HD void layer_sweep(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A) {
   const long n = M.n;
   const auto& rule = M.pair;
-  // The mirror wall: the particles within the kernel's reach of x = 0, in the cell list's
-  // order (CellList::for_each_below), listed by the thread that keeps the frame, before its
-  // share of the pair sweep; the sweep's barrier makes the list visible.
+  // The mirror wall takes the particles within the kernel's reach of x = 0 in the cell
+  // list's order (CellList::for_each_below): the particles of the cells up to `reach`, in
+  // sorted order, with x < radius. (x < radius puts a particle in a cell up to `reach`, so
+  // x < radius alone decides who is in the list.)
+  long reach = static_cast<long>((M.radius - A.s->origin) * A.s->inv_cell);
+  if (reach > A.s->dims - 1) reach = A.s->dims - 1;
+  const auto for_each_near = [&](auto&& f) {  // f(list position, particle)
+    if (reach < 0) return;
+    int k = 0;
+    for (long s = 0; s < n && A.cell[A.by_cell[s]] <= reach; ++s) {
+      const int j = A.by_cell[s];
+      if (A.x[j] < M.radius) f(k++, j);
+    }
+  };
   ex.lead([&] {
-    long reach = static_cast<long>((M.radius - A.s->origin) * A.s->inv_cell);
-    if (reach > A.s->dims - 1) reach = A.s->dims - 1;
     int count = 0;
-    if (reach >= 0)
-      for (long s = 0; s < n && A.cell[A.by_cell[s]] <= reach; ++s) {
-        const int j = A.by_cell[s];
-        if (A.x[j] < M.radius) A.near[count++] = j;
-      }
+    for_each_near([&](int, int) { ++count; });
     A.s->near_count = count;
   });
   const double mu_max = ex.max(n, 0.0, [&](long il) {
@@ -388,32 +450,31 @@ BUBBLY_HD void layer_sweep(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
                                  mu);
     }
     A.acc[i] = a[0];
-    A.neighbours[i] = count;
     A.drho[i] = drho;
+    if (xi < M.radius) {
+      // A wall particle: its pull from the images of the wall particles, added after its
+      // own pairs, as the CPU adds them.
+      double aw[1] = {0.0}, drho_w = 0.0, mirror_mu = 0.0;
+      int k_self = 0;
+      for_each_near([&](int k, int j) {
+        if (j == i) k_self = k;
+        const double dx[1] = {xi - mirror_component(0, A.x[j])};
+        const double dv[1] = {vi - mirror_component(0, A.v[j])};
+        const double r2 = dx[0] * dx[0];
+        if (r2 >= rule.r2max) return;
+        ++count;
+        // The bound is taken over the layer's own pairs (the mirror pairs are left out).
+        sph_pair_rates<true, true>(rule, si, dx, dv, r2, A.m[j], A.rho[j], A.pr2[j], A.c[j], aw,
+                                   drho_w, mirror_mu);
+      });
+      A.acc[i] += aw[0];
+      A.drho[i] += drho_w;
+      A.near_force[k_self] = A.m[i] * aw[0];
+    }
+    A.neighbours[i] = count;
     return mu;
   });
   ex.lead([&] { A.s->mu_max = mu_max; });
-  // Each wall particle's pull from the images.
-  const int near_count = A.s->near_count;
-  ex.for_each(near_count, [&](long k) {
-    const int i = A.near[k];
-    double a[1] = {0.0}, drho = 0.0, mirror_mu = 0.0;
-    const SphSelf si{A.rho[i], A.pr2[i], A.c[i]};
-    for (int q = 0; q < near_count; ++q) {
-      const int j = A.near[q];
-      const double dx[1] = {A.x[i] - mirror_component(0, A.x[j])};
-      const double dv[1] = {A.v[i] - mirror_component(0, A.v[j])};
-      const double r2 = dx[0] * dx[0];
-      if (r2 >= rule.r2max) continue;
-      ++A.neighbours[i];
-      // The bound is taken over the layer's own pairs (the mirror pairs are left out).
-      sph_pair_rates<true, true>(rule, si, dx, dv, r2, A.m[j], A.rho[j], A.pr2[j], A.c[j], a, drho,
-                                 mirror_mu);
-    }
-    A.acc[i] += a[0];
-    A.drho[i] += drho;
-    A.near_force[k] = A.m[i] * a[0];
-  });
   ex.serial([&] {
     double force = 0.0;
     for (int k = 0; k < A.s->near_count; ++k) force += A.near_force[k];
@@ -458,46 +519,55 @@ BUBBLY_HD void layer_sweep(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
     }
     A.s->ambient_force = ambient_force;
     A.s->ambient_power = power;
+    // The boundary impulses of the step are added by the same thread (layer_hydro).
   });
 }
 
-/// One predictor-corrector step of the hydrodynamics (SphHydro::step_predictor_corrector).
-template <class Exec, class Kernel, class Medium>
+/// One predictor-corrector step of the hydrodynamics (SphHydro::step_predictor_corrector),
+/// with after(i) run on each particle in the corrector's phase once it is corrected (the
+/// second bubble half-step of Strang splitting, which reads only the particle's own state).
+template <class Exec, class Kernel, class Medium, class After>
 BUBBLY_HD void layer_hydro(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
-                           double dt) {
+                           double dt, After&& after) {
+  const long n = M.n;
   if (!A.s->have_rates) {
-    layer_cells(ex, M, A);
-    layer_prepare(ex, M, A);
+    layer_cells(ex, M, A, ex.max_pair(n, no_positions(), [&](long i) {
+      return MaxPair{-A.x[i], A.x[i]};
+    }));
     layer_sweep(ex, M, A);
     ex.lead([&] { A.s->have_rates = 1; });
   }
   const double half = 0.5 * dt;
-  ex.for_each(M.n, [&](long i) {
+  const MaxPair x_range = ex.max_pair(n, no_positions(), [&](long i) {
     midpoint_predict(A.x[i], A.v[i], A.x0[i], A.v0[i], A.acc[i], half);
     A.rho0[i] = A.rho[i];
     A.rho[i] += half * A.drho[i];
+    return MaxPair{-A.x[i], A.x[i]};
   });
-  layer_cells(ex, M, A);
-  layer_prepare(ex, M, A);
+  layer_cells(ex, M, A, x_range);
   layer_sweep(ex, M, A);
   ex.lead([&] {  // the thread that summed the forces
     A.s->impulse += dt * A.s->wall_force;
     A.s->ambient_impulse += dt * A.s->ambient_force;
     A.s->ambient_work += dt * A.s->ambient_power;
   });
-  const bool invalid = ex.any(M.n, [&](long i) {
+  const bool invalid = ex.any(n, [&](long i) {
     midpoint_correct(A.x[i], A.v[i], A.x0[i], A.v0[i], A.acc[i], dt, half);
     A.rho[i] = A.rho0[i] + dt * A.drho[i];
-    return !sph_admissible(A.rho[i], A.v[i]);
+    const bool bad = !sph_admissible(A.rho[i], A.v[i]);
+    after(i);
+    return bad;
   });
   ex.lead([&] { A.s->invalid = invalid ? 1 : 0; });
 }
 
 /// After a complete step (GasPhaseOperator::finish_step at the new time t, step `step`): the
 /// closure at the end state, stage 1 -> 2, the rate of K and its filter, stage 2 <-> 3.
+/// Returns the bubbles' ring rate at the end state (bubble_ring_rate, the largest over the
+/// stage-1 particles; 0 without the bound), for the next step's bound.
 template <class Exec, class Kernel, class Medium>
-BUBBLY_HD void layer_finish_gas(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
-                                double t, long step) {
+BUBBLY_HD double layer_finish_gas(Exec& ex, const LayerModel<Kernel, Medium>& M,
+                                  const LayerArrays& A, double t, long step) {
   const long n = M.n;
   const double weight = rate_filter_weight(t - A.s->t_last, M.rate_window);
   const bool foam = ex.any(n, [&](long i) {
@@ -522,7 +592,7 @@ BUBBLY_HD void layer_finish_gas(Exec& ex, const LayerModel<Kernel, Medium>& M, c
     });
   }
   const double rho0 = M.law.medium.tait.rho0;
-  ex.for_each(n, [&](long i) {
+  return ex.max(n, 0.0, [&](long i) {
     const double stage = A.stage[i];
     if (stage == stage_foam) {
       const double rate =
@@ -532,6 +602,7 @@ BUBBLY_HD void layer_finish_gas(Exec& ex, const LayerModel<Kernel, Medium>& M, c
     }
     const double next = neighbour_stage(stage, A.neighbours[i], A.K[i]);
     if (next != stage) layer_switch_stage(ex, M, A, i, next, t, step, 1);
+    return layer_ring_rate(M, A, i);
   });
 }
 
@@ -561,10 +632,18 @@ BUBBLY_HD void layer_check(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
 /// (< 0: no limit), t reaches t_stop, a particle fails, or the event buffer may not hold
 /// another step's events (stopped_for_events: drain it and call again). Strang splitting:
 /// bubbles dt/2, hydrodynamics dt, bubbles dt/2 (Lie: bubbles dt, hydrodynamics dt).
+///
+/// A step takes 8 barriers (Strang, cell order unchanged, no foam): bubbles dt/2; predictor
+/// with the extremes of x; cells with the pressure; the pair sweep with the wall; the outer
+/// surface; corrector with bubbles dt/2; closure with stage 1 -> 2; the rate filter and
+/// stage 2 <-> 3 with the next step's ring rate.
 template <class Method, class Exec, class Kernel, class Medium>
 BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
                             double target, double t_stop, long max_steps, StepRule rule) {
   ex.lead([&] { A.s->stopped_for_events = 0; });
+  // The bubbles' ring rate at the current state (the bound, GasPhaseOperator::stable_step,
+  // docs/stability.md): its own phase at a call's first step, then from the last step's end.
+  double ring_rate = -1.0;
   while (true) {
     const double t = A.s->t;
     const long steps = A.s->steps;
@@ -577,23 +656,20 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
     }
     double stable = sph_stable_step(M.cfl, M.pair.h, A.s->c_max, A.s->mu_max, M.pair.av);
     if (M.ring_phase > 0.0) {
-      // The bubbles' bound of the split step (GasPhaseOperator::stable_step, docs/stability.md).
-      const double rate = ex.max(M.n, 0.0, [&](long i) {
-        return A.stage[i] == stage_bubbly
-                   ? bubble_ring_rate(M.law.medium.at_density(A.rho[i]), A.R[i], A.Rdot[i])
-                   : 0.0;
-      });
-      if (rate > 0.0 && std::isfinite(rate)) stable = std::fmin(stable, M.ring_phase / rate);
+      if (ring_rate < 0.0)
+        ring_rate = ex.max(M.n, 0.0, [&](long i) { return layer_ring_rate(M, A, i); });
+      if (ring_rate > 0.0 && std::isfinite(ring_rate))
+        stable = std::fmin(stable, M.ring_phase / ring_rate);
     }
     const NextStep next = next_step(rule, stable, t, target, steps, A.s->last_dt);
     const double dt = next.dt;
+    if (layer_bubbles<Method>(ex, M, A, t, M.strang ? 0.5 * dt : dt)) break;
     if (M.strang) {
-      if (layer_bubbles<Method>(ex, M, A, t, 0.5 * dt)) break;
-      layer_hydro(ex, M, A, dt);
-      if (layer_bubbles<Method>(ex, M, A, t + 0.5 * dt, 0.5 * dt)) break;
+      layer_hydro(ex, M, A, dt,
+                  [&](long i) { layer_bubble<Method>(ex, M, A, i, t + 0.5 * dt, 0.5 * dt); });
+      if (layer_bubble_failure(ex, M, A)) break;
     } else {
-      if (layer_bubbles<Method>(ex, M, A, t, dt)) break;
-      layer_hydro(ex, M, A, dt);
+      layer_hydro(ex, M, A, dt, [](long) {});
     }
     const double t_new = next.lands ? target : t + dt;
     ex.lead([&] {  // read at the loop's head, after the barriers of the step's end
@@ -601,7 +677,7 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
       A.s->last_dt = dt;
       A.s->steps = steps + 1;
     });
-    layer_finish_gas(ex, M, A, t_new, steps + 1);
+    ring_rate = layer_finish_gas(ex, M, A, t_new, steps + 1);
     layer_check(ex, M, A);
     if (next.lands) break;
   }

@@ -35,10 +35,9 @@ void for_each_array(const LayerArrays& h, const LayerArrays& d, Fn&& fn) {
       &LayerArrays::drho,     &LayerArrays::pr2,   &LayerArrays::inv_rho2, &LayerArrays::x0,
       &LayerArrays::v0,       &LayerArrays::rho0,  &LayerArrays::rate,     &LayerArrays::near_force,
       &LayerArrays::bubble_t};
-  const IntArray ints[] = {&LayerArrays::neighbours, &LayerArrays::cell,
-                           &LayerArrays::by_cell,    &LayerArrays::slot,
-                           &LayerArrays::by_x,       &LayerArrays::entered,
-                           &LayerArrays::near,       &LayerArrays::bubble_status};
+  const IntArray ints[] = {&LayerArrays::neighbours,   &LayerArrays::cell, &LayerArrays::by_cell,
+                           &LayerArrays::slot,         &LayerArrays::by_x, &LayerArrays::entered,
+                           &LayerArrays::bubble_status};
   for (auto f : doubles) fn(h.*f, d.*f);
   for (auto f : ints) fn(h.*f, d.*f);
 }
@@ -82,8 +81,8 @@ DeviceLayers<Kernel>::DeviceLayers(const std::vector<Model>& models, int device,
                           &a.K,   &a.p_gas, &a.K3,   &a.t3,         &a.Kdot,
                           &a.acc, &a.drho,  &a.pr2,  &a.inv_rho2,   &a.x0,
                           &a.v0,  &a.rho0,  &a.rate, &a.near_force, &a.bubble_t};
-    int** ints[] = {&a.neighbours, &a.cell,    &a.by_cell, &a.slot,
-                    &a.by_x,       &a.entered, &a.near,    &a.bubble_status};
+    int** ints[] = {&a.neighbours, &a.cell,    &a.by_cell,      &a.slot,
+                    &a.by_x,       &a.entered, &a.bubble_status};
     for (double** p : doubles) allocate(*p, n, "cudaMalloc of a particle array");
     for (int** p : ints) allocate(*p, n, "cudaMalloc of a particle array");
     a.event_capacity = std::max<long>(4096, 4 * m.n);
@@ -101,7 +100,7 @@ DeviceLayers<Kernel>::DeviceLayers(const std::vector<Model>& models, int device,
         "copying the array tables");
   check(cudaEventCreate(&d.start), "cudaEventCreate");
   check(cudaEventCreate(&d.stop), "cudaEventCreate");
-  allocate(d.slots, 3, "cudaMalloc of the reduction slots");
+  allocate(d.slots, grid_reduction_slots, "cudaMalloc of the reduction slots");
 }
 
 template <class Kernel>
@@ -184,7 +183,8 @@ void DeviceLayers<Kernel>::run_to(ode::Method method, double target, double t_st
   check(cudaEventRecord(d.start), "cudaEventRecord");
   const int layers = count();
   if (d.grid()) {
-    check(cudaMemset(d.slots, 0, 3 * sizeof(unsigned long long)), "clearing the slots");
+    check(cudaMemset(d.slots, 0, grid_reduction_slots * sizeof(unsigned long long)),
+          "clearing the slots");
     const long n = d.models[0].n;
     check(d.fma ? detail::launch_run_grid<detail::FusedMultiplyAdd, Kernel>(
                       method, d.d_models, d.d_arrays, n, d.slots, target, t_stop, max_steps, rule)
@@ -211,7 +211,8 @@ void DeviceLayers<Kernel>::synchronise(bool stale) {
   Impl& d = *d_;
   check(cudaSetDevice(d.device), "cudaSetDevice");
   if (d.grid()) {
-    check(cudaMemset(d.slots, 0, 3 * sizeof(unsigned long long)), "clearing the slots");
+    check(cudaMemset(d.slots, 0, grid_reduction_slots * sizeof(unsigned long long)),
+          "clearing the slots");
     const long n = d.models[0].n;
     check(d.fma ? detail::launch_synchronise_grid<detail::FusedMultiplyAdd, Kernel>(
                       d.d_models, d.d_arrays, n, d.slots, stale)
