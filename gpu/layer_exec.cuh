@@ -129,8 +129,8 @@ __device__ inline double from_ordered_key(unsigned long long k) {
 struct GridExec {
   double* shared;  ///< block_reduction_doubles of shared memory
   unsigned long long* slots;
-  int sequence = 0;  ///< reductions so far (the same in every thread)
-  int parity = 0;    ///< block_extreme's half of `shared`
+  int turn = 0;    ///< the pair of slots of the next reduction, 0 1 2 0 ... (every thread)
+  int parity = 0;  ///< block_extreme's half of `shared`
   unsigned long long counts[layer_stat_count] = {};
 
   __device__ static void sync() { cooperative_groups::this_grid().sync(); }
@@ -143,12 +143,9 @@ struct GridExec {
   /// The two words of the next reduction, of three such pairs in turn; the pair after it is
   /// cleared now (its last readers read it before the previous grid sync).
   __device__ unsigned long long* next_slot() {
-    unsigned long long* s = slots + 2 * (sequence % 3);
-    if (is_lead()) {
-      unsigned long long* after = slots + 2 * ((sequence + 1) % 3);
-      after[0] = after[1] = 0;
-    }
-    ++sequence;
+    unsigned long long* s = slots + 2 * turn;
+    turn = turn == 2 ? 0 : turn + 1;
+    if (is_lead()) slots[2 * turn] = slots[2 * turn + 1] = 0;
     return s;
   }
   /// Combines one key per block by atomicMax, then every thread reads the result.

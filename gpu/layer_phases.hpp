@@ -153,7 +153,9 @@ BUBBLY_HD MaxPair max_pair_over(long first, long stride, long n, MaxPair init, F
 /// barrier), count (the bubble counters, kept per thread and added into the totals by flush) and
 /// the atomics increment and lower. Every operation but lead ends in a barrier, so none needs one
 /// before it: a device step costs one barrier per phase, and the phases below avoid the ones they
-/// can (a grid-wide barrier costs microseconds).
+/// can (a grid-wide barrier costs microseconds). serial and lead run on one and the same thread,
+/// which sees what it wrote in either without a barrier (the wall list's count, the outer
+/// surface's sums).
 struct HostExec {
   unsigned long long counts[layer_stat_count] = {};
   template <class F>
