@@ -35,7 +35,8 @@ int run_scene(const std::string& file, std::string out_dir,
   const Log log(quiet ? Log::Level::warning : Log::Level::info);
   const Registry registry = builtin_registry();
   Scene scene = registry.load(file, overrides);
-  if (!restart_dir.empty()) check_restartable(scene);  // before the build takes a device
+  // A checkpoint of another scene is refused before the build, which may take a device.
+  if (!restart_dir.empty()) check_checkpoint_scene(read_run_checkpoint(restart_dir), scene);
   auto sim = registry.build(scene, log);
   if (!restart_dir.empty()) {
     // A continued run writes into the folder of the run it continues, nowhere else.

@@ -56,12 +56,14 @@ class CellList {
       // The cells of a 1D row are contiguous in `order_`: one range.
       const long b = start_[static_cast<std::size_t>(lo[0])];
       const long e = start_[static_cast<std::size_t>(hi[0]) + 1];
-      for (long s = b; s < e; ++s) fn(static_cast<std::size_t>(order_[static_cast<std::size_t>(s)]));
+      for (long s = b; s < e; ++s)
+        fn(static_cast<std::size_t>(order_[static_cast<std::size_t>(s)]));
     } else {
       std::array<long, D> q = lo;
       while (true) {
         const long f = flat(q);
-        for (long s = start_[static_cast<std::size_t>(f)]; s < start_[static_cast<std::size_t>(f) + 1]; ++s)
+        for (long s = start_[static_cast<std::size_t>(f)];
+             s < start_[static_cast<std::size_t>(f) + 1]; ++s)
           fn(static_cast<std::size_t>(order_[static_cast<std::size_t>(s)]));
         int k = 0;
         while (k < D && ++q[k] > hi[k]) q[k] = lo[k], ++k;
@@ -82,7 +84,8 @@ class CellList {
       const long first = o * dims_[0];
       const long b = start_[static_cast<std::size_t>(first)];
       const long e = start_[static_cast<std::size_t>(first + reach) + 1];
-      for (long s = b; s < e; ++s) fn(static_cast<std::size_t>(order_[static_cast<std::size_t>(s)]));
+      for (long s = b; s < e; ++s)
+        fn(static_cast<std::size_t>(order_[static_cast<std::size_t>(s)]));
     }
   }
 

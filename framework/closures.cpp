@@ -36,10 +36,17 @@ void tait_sweep(const Tait& t, const double* rho, double* p, double* c, std::siz
 
 void TaitClosure::evaluate(std::size_t n) {
   switch (tait_.n_integer) {
-    case 7: tait_sweep<7>(tait_, rho_, p_, c_, n); break;
-    case 6: tait_sweep<6>(tait_, rho_, p_, c_, n); break;
-    case 5: tait_sweep<5>(tait_, rho_, p_, c_, n); break;
-    default: tait_sweep<0>(tait_, rho_, p_, c_, n);
+    case 7:
+      tait_sweep<7>(tait_, rho_, p_, c_, n);
+      break;
+    case 6:
+      tait_sweep<6>(tait_, rho_, p_, c_, n);
+      break;
+    case 5:
+      tait_sweep<5>(tait_, rho_, p_, c_, n);
+      break;
+    default:
+      tait_sweep<0>(tait_, rho_, p_, c_, n);
   }
 }
 
@@ -72,7 +79,8 @@ std::unique_ptr<Closure> make_liquid_closure(const Scene& scene) {
   const Tait tait = tait_from_scene(scene);
   const std::string closure = scene.string("eos.closure");
   if (closure == "tait") return std::make_unique<TaitClosure>(tait);
-  if (closure == "cutoff") return std::make_unique<CutoffClosure>(tait, void_pressure_from_scene(scene));
+  if (closure == "cutoff")
+    return std::make_unique<CutoffClosure>(tait, void_pressure_from_scene(scene));
   if (closure == "two_phase")
     return std::make_unique<TwoPhaseClosure>(tait, void_pressure_from_scene(scene));
   scene.fail("eos.closure", "closure '" + closure + "' is not available in this build yet");

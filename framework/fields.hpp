@@ -11,8 +11,8 @@ namespace bubbly {
 struct FieldSpec {
   std::string name;
   std::string unit;
-  int components = 1;   ///< vector fields (x, v) have `dim` components
-  bool output = true;   ///< written to snapshots
+  int components = 1;  ///< vector fields (x, v) have `dim` components
+  bool output = true;  ///< written to snapshots
   std::string meaning;
   bool vector = false;  ///< a spatial vector: written N x dim even in 1D
 };

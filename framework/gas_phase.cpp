@@ -396,6 +396,18 @@ void GasPhaseOperator::save(CheckpointWriter& out) const {
   save_rows(out, stages_);
 }
 
+void GasPhaseOperator::take_step_state(double t, const int* order, const int* entered,
+                                       const double* rate) {
+  t_last_ = t;
+  entered_foam_.assign(entered, entered + n_);
+  // As on the CPU, the order and the rates exist from the first stage-2 particle on.
+  order_.clear();
+  rate_.clear();
+  if (!order) return;
+  order_.assign(order, order + n_);
+  rate_.assign(rate, rate + n_);
+}
+
 void GasPhaseOperator::restore(const CheckpointReader& in) {
   t_last_ = in.real("t_last");
   // Empty until the first stage-2 particle; then a permutation of the particles.

@@ -185,6 +185,13 @@ class GasPhaseOperator final : public Operator {
   const GasPhaseSettings& settings() const { return s_; }
   /// Whether a particle entered stage 2 in the last step (its rate filter starts afresh).
   const std::vector<char>& entered_foam() const { return entered_foam_; }
+  /// The particles by position as the last step left them (empty before the first stage-2
+  /// particle: the cell rates have not been needed yet).
+  const std::vector<std::size_t>& position_order() const { return order_; }
+  /// Takes over what the other backend's last step left (at time t): the position order
+  /// (null: not needed yet), who entered stage 2, the unfiltered rates of K. With the fields
+  /// and the counters it already handed over, this operator's checkpoint is then the run's.
+  void take_step_state(double t, const int* order, const int* entered, const double* rate);
 
  private:
   void switch_stage(std::size_t i, double to, double t);

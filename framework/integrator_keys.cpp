@@ -40,9 +40,8 @@ ModuleKeys integrator_module_keys() {
                             "smallest step before a bubble is flagged failed (0: round-off of t)")
                   .at_least(0)
                   .fallback(0.0));
-  k.push_back(KeySpec::real(t, "h_max", "s", "largest step (0: unbounded)")
-                  .at_least(0)
-                  .fallback(0.0));
+  k.push_back(
+      KeySpec::real(t, "h_max", "s", "largest step (0: unbounded)").at_least(0).fallback(0.0));
   k.push_back(KeySpec::integer(t, "max_steps",
                                "step attempts per bubble and integrator call (an output interval "
                                "of a bubble scene, a bubble substep of an SPH scene) before it is "
@@ -56,9 +55,8 @@ ode::Method integrator_from_scene(const Scene& scene) {
   const std::string name = scene.string("integrator.integrator");
   const auto method = ode::find_method(name);
   if (!method)
-    scene.fail("integrator.integrator",
-               fmt::format("unknown integrator '{}' (expected one of: {})", name,
-                           ode::method_names()));
+    scene.fail("integrator.integrator", fmt::format("unknown integrator '{}' (expected one of: {})",
+                                                    name, ode::method_names()));
   return *method;
 }
 

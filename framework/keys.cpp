@@ -52,13 +52,20 @@ KeySpec KeySpec::string_list(std::string table, std::string name, std::vector<st
 
 std::string KeySpec::type_name() const {
   switch (type) {
-    case KeyType::real: return "number";
-    case KeyType::integer: return "integer";
-    case KeyType::boolean: return "boolean";
-    case KeyType::string: return "string";
-    case KeyType::real_list: return "list of numbers";
-    case KeyType::number_or_list: return "number or list of numbers";
-    case KeyType::string_list: return "list of strings";
+    case KeyType::real:
+      return "number";
+    case KeyType::integer:
+      return "integer";
+    case KeyType::boolean:
+      return "boolean";
+    case KeyType::string:
+      return "string";
+    case KeyType::real_list:
+      return "list of numbers";
+    case KeyType::number_or_list:
+      return "number or list of numbers";
+    case KeyType::string_list:
+      return "list of strings";
   }
   return "?";
 }
@@ -74,8 +81,8 @@ std::string KeySpec::range_text() const {
   const bool lo = std::isfinite(min), hi = std::isfinite(max);
   if (!lo && !hi) return "";
   return fmt::format("{}{}, {}{}", min_exclusive || !lo ? "(" : "[",
-                     lo ? fmt::format("{:g}", min) : "-inf",
-                     hi ? fmt::format("{:g}", max) : "inf", max_exclusive || !hi ? ")" : "]");
+                     lo ? fmt::format("{:g}", min) : "-inf", hi ? fmt::format("{:g}", max) : "inf",
+                     max_exclusive || !hi ? ")" : "]");
 }
 
 std::string KeySpec::expectation() const {

@@ -1,6 +1,8 @@
 #include "framework/particle_simulation.hpp"
 
 #include <cmath>
+#include <cstdlib>
+#include <string>
 
 #include "framework/output.hpp"
 
@@ -83,7 +85,13 @@ ParticleSimulation::ParticleSimulation(const Scene& scene, bool take_device)
   // With gas-phase laws the bubble batch goes to the GPU alone (the resident layer carries
   // the (R, R') bubble only): GasPhaseOperator takes the device.
   const bool laws = closure == "three_stage" && !scene.strings("bubble.laws").empty();
-  if (cuda_backend(scene) && take_device && !laws) make_resident(ResidentLayer::Where::device);
+  // A test hook (docs/stability.md): BUBBLY_TEST_EMULATE_DEVICE=1 runs the device's phases on
+  // the host, the same steps to the bit, for the tests of a cuda run on a machine without one.
+  const char* emulate = std::getenv("BUBBLY_TEST_EMULATE_DEVICE");
+  const bool on_host = emulate && std::string(emulate) == "1";
+  const bool cuda = on_host ? scene.string("backend") == "cuda" : cuda_backend(scene);
+  if (cuda && take_device && !laws)
+    make_resident(on_host ? ResidentLayer::Where::host : ResidentLayer::Where::device);
 }
 
 void ParticleSimulation::make_resident(ResidentLayer::Where where, bool fused_multiply_add,
@@ -170,6 +178,7 @@ RunSummary ParticleSimulation::restart(const std::string& dir, bool progress) {
 
 SchedulerState ParticleSimulation::restore(const CheckpointReader& in) {
   scheduler_ = Scheduler(scheduler_settings(scene_), operators());
+  scheduler_.set_stepper(resident_.get());
   return restore_run_state(in, scene_, store_, mutable_modules(), scheduler_.settings());
 }
 

@@ -6,8 +6,12 @@
 namespace bubbly {
 
 ProgressLine::ProgressLine(double t0, double t_end, bool enabled, std::FILE* stream)
-    : t0_(t0), t_end_(t_end), enabled_(enabled && isatty(fileno(stream))), stream_(stream),
-      start_(Clock::now()), last_(start_) {}
+    : t0_(t0),
+      t_end_(t_end),
+      enabled_(enabled && isatty(fileno(stream))),
+      stream_(stream),
+      start_(Clock::now()),
+      last_(start_) {}
 
 ProgressLine::~ProgressLine() { finish(); }
 

@@ -189,9 +189,21 @@ class EngineFor final : public ResidentLayer::Engine {
     }
     stale_ = false;
     gas_.interpolate_concentration();
+    hand_back();
   }
 
  private:
+  /// The rest of the layer's state to the operators, with what report() handed them: the
+  /// last sweep's rates and the gas phase's step state. Their checkpoints are then the
+  /// layer's, and a restart starts the layer from them (start()).
+  void hand_back() {
+    sph_.take_rates({scalars_.c_max, scalars_.mu_max, scalars_.impulse, scalars_.ambient_impulse,
+                     scalars_.ambient_work, scalars_.have_rates != 0},
+                    host_.acc, host_.drho, host_.neighbours);
+    gas_.take_step_state(scalars_.t_last, scalars_.by_x_ready ? host_.by_x : nullptr, host_.entered,
+                         host_.rate);
+  }
+
   void bind_host_arrays() {
     const auto n = static_cast<std::size_t>(model_.n);
     gpu::LayerArrays& a = host_;
@@ -252,6 +264,12 @@ class EngineFor final : public ResidentLayer::Engine {
     scalars_.ambient_work = r.ambient_work;
     scalars_.have_rates = r.have_rates ? 1 : 0;
     scalars_.bubble_failed = static_cast<int>(model_.n);
+    // The position order the cell rates' sort starts from (ties keep it), once there is one.
+    const std::vector<std::size_t>& order = gas_.position_order();
+    if (!order.empty()) {
+      for (std::size_t k = 0; k < n; ++k) host_.by_x[k] = static_cast<int>(order[k]);
+      scalars_.by_x_ready = 1;
+    }
 #ifdef BUBBLY_HAVE_CUDA
     if (device_) device_->upload(0, host_);
 #endif

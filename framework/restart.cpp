@@ -16,8 +16,9 @@ std::vector<ModuleKeys> checkpoint_module_keys() {
   ModuleKeys every{"checkpoint",
                    "When a run writes its checkpoint (checkpoint/state.ckpt in the output "
                    "folder), from which `bubbly run SCENE --restart DIR` continues it bit for bit. "
-                   "The latest complete checkpoint survives a crash; none are written with "
-                   "backend = \"cuda\".",
+                   "The latest complete checkpoint survives a crash. With backend = \"cuda\" "
+                   "a checkpoint is written at an output time, where the layer's state comes "
+                   "back from the device.",
                    {},
                    {}};
   const std::string t = "checkpoint";
@@ -56,7 +57,6 @@ CheckpointReader read_run_checkpoint(const std::string& dir) {
 
 CheckpointPolicy CheckpointPolicy::from_scene(const Scene& scene) {
   CheckpointPolicy p;
-  if (scene.string("backend") == "cuda") return p;
   p.interval_ = scene.real("checkpoint.interval");
   p.wall_interval_ = scene.real("checkpoint.wall_interval");
   p.at_snapshots_ =
@@ -86,16 +86,7 @@ void CheckpointPolicy::written(double t) {
   if (kill_after_ > 0 && ++written_ == kill_after_) std::raise(SIGKILL);
 }
 
-void check_restartable(const Scene& scene) {
-  if (scene.string("backend") == "cuda")
-    throw CheckpointError(fmt::format(
-        "{}: backend = \"cuda\": a run on the GPU cannot be restarted yet (its checkpoint "
-        "would hold the host's state only, so none is written); run it again from the start",
-        scene.file()));
-}
-
 void check_checkpoint_scene(const CheckpointReader& in, const Scene& scene) {
-  check_restartable(scene);
   in.section("scene");
   const std::string theirs = in.text("resolved");
   const std::string ours = scene.resolved_text();

@@ -49,13 +49,8 @@ class CheckpointPolicy {
   std::chrono::steady_clock::time_point last_wall_ = std::chrono::steady_clock::now();
 };
 
-/// Refuses (CheckpointError) to restart a scene whose state a checkpoint cannot hold:
-/// backend = "cuda" (the device's share of the state is not written).
-void check_restartable(const Scene& scene);
-
 /// Refuses (CheckpointError) a checkpoint written for a scene other than `scene` (its resolved
-/// text, defaults and --set applied, differs), naming the first line that differs; and a scene
-/// check_restartable() refuses.
+/// text, defaults and --set applied, differs), naming the first line that differs.
 void check_checkpoint_scene(const CheckpointReader& in, const Scene& scene);
 
 /// The scene, the store's fields, every module's own state and the scheduler's state.

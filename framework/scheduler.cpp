@@ -38,7 +38,7 @@ double Scheduler::next_target() const {
   return target;
 }
 
-void Scheduler::emit(Observer* observer) {
+bool Scheduler::emit(Observer* observer) {
   // The step sequence must not depend on whether anyone is watching: indices advance and
   // steps land on output times with or without an observer.
   const double reached = st_.t + same_time_;
@@ -55,6 +55,7 @@ void Scheduler::emit(Observer* observer) {
     ++st_.next_snapshot;
   }
   if (observer) observer->progress(st_.t, st_.steps);
+  return due && observer;
 }
 
 void Scheduler::run(double t0, Observer* observer) {
@@ -85,7 +86,9 @@ void Scheduler::loop(Observer* observer) {
       st_.t = clock.t;
       st_.last_dt = clock.last_dt;
       st_.steps = clock.steps;
-      emit(observer);
+      // A checkpoint only where the output synchronised the fields (every return but the
+      // last at max_steps is at an output time).
+      if (emit(observer)) observer->step_done(st_);
     }
     synchronise();
     return;

@@ -85,8 +85,9 @@ class Scheduler {
  private:
   void step(double dt);
   void loop(Observer* observer);
-  /// Series and snapshots due at the current time, then progress.
-  void emit(Observer* observer);
+  /// Series and snapshots due at the current time, then progress; whether it synchronised
+  /// the fields (an output was due and an observer takes it).
+  bool emit(Observer* observer);
   /// The fields brought up to date for output: the stepper's or the operators'.
   void synchronise();
   /// The next output time (or t_end).

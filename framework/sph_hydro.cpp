@@ -2,8 +2,10 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <vector>
 
 #include "framework/cell_list.hpp"
@@ -205,6 +207,15 @@ class SphHydro final : public SphOperator {
     ambient_work_ = r.ambient_work;
     have_rates_ = false;
     stale_ = false;
+  }
+  void take_rates(const SphRunState& r, const double* acc, const double* drho,
+                  const int* neighbours) override {
+    if (D != 1) throw std::logic_error("take_rates: the rates of a 1D layer only");
+    set_run_state(r);
+    std::copy(acc, acc + n_, acc_.begin());
+    std::copy(drho, drho + n_, drho_.begin());
+    std::copy(neighbours, neighbours + n_, neighbours_.begin());
+    have_rates_ = r.have_rates;
   }
 
   /// The last sweep's rates (the predictor starts from them), its neighbour counts (the gas

@@ -82,6 +82,12 @@ class SphOperator : public Operator {
   /// Takes over a state another backend reached (the fields are in the store): the step
   /// bound, the accumulators; the rates are then taken as missing.
   virtual void set_run_state(const SphRunState&) { throw no_handover(); }
+  /// Takes over the last sweep's rates and neighbour counts as well (n each, 1D), so that
+  /// the operator's checkpoint is the other backend's state: set_run_state with the rates.
+  virtual void take_rates(const SphRunState&, const double* /*acc*/, const double* /*drho*/,
+                          const int* /*neighbours*/) {
+    throw no_handover();
+  }
 
  private:
   static std::logic_error no_handover() {

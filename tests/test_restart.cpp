@@ -132,6 +132,27 @@ TEST_CASE("a restarted sph run equals the uninterrupted one, byte for byte", "[r
   CHECK(rows > 1);
 }
 
+TEST_CASE("a restarted cuda run equals the uninterrupted one, byte for byte", "[restart]") {
+  // The resident layer's phases run on the host (BUBBLY_TEST_EMULATE_DEVICE, the same steps
+  // as the device's to the bit, tests/test_resident_layer.cpp): what is checked is that the
+  // checkpoint written at an output time holds the layer's whole state (the fields, the last
+  // sweep's rates, the gas phase's step state, the accumulators and counters) and that a
+  // restart starts the layer from it. The device's own runs: tests/test_gpu_sph.cpp.
+  REQUIRE(setenv("BUBBLY_TEST_EMULATE_DEVICE", "1", 1) == 0);
+  const std::string sets = sph_sets + " --set backend=cuda";
+  const fs::path ref = fresh_dir("cuda-ref");
+  for (int kill_after : {3, 15}) {
+    const fs::path dir = fresh_dir("cuda-" + std::to_string(kill_after));
+    INFO("killed after checkpoint " << kill_after);
+    CHECK(killed_and_restarted(sph_scene, sets, ref, dir, kill_after) == "");
+  }
+  unsetenv("BUBBLY_TEST_EMULATE_DEVICE");
+  std::ifstream stages(ref / "stages.csv");
+  long rows = 0;
+  for (std::string line; std::getline(stages, line);) ++rows;
+  CHECK(rows > 1);
+}
+
 TEST_CASE("a restarted grid run equals the uninterrupted one, byte for byte", "[restart]") {
   const std::string sets =
       "--set grid.cells=100 --set grid.probes=[0,50,99] --set checkpoint.interval=4e-6";
@@ -345,10 +366,11 @@ TEST_CASE("restarts that cannot continue the run are refused with exit 2", "[res
     const auto r = test::run_bubbly(base + " -o /tmp/elsewhere --restart " + dir.string());
     CHECK(r.code == 2);
   }
-  SECTION("backend = cuda") {
+  SECTION("the CPU run's checkpoint with backend = cuda, before a device is asked for") {
     const auto r = test::run_bubbly(base + " --set backend=cuda --restart " + dir.string());
     CHECK(r.code == 2);
-    CHECK_THAT(r.output, Catch::Contains("cannot be restarted"));
+    CHECK_THAT(r.output, Catch::Contains("belongs to another scene"));
+    CHECK_THAT(r.output, Catch::Contains("backend"));
   }
 }
 
