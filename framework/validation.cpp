@@ -165,7 +165,7 @@ struct StationRecorder : Observer {
 }  // namespace
 
 DispersionMeasurement measure_dispersion(const BubblyMedium& medium, double frequency,
-                                         double cells_per_length) {
+                                         double cells_per_length, double extra_settle_periods) {
   DispersionMeasurement m;
   m.frequency = frequency;
   const double omega = 2 * pi * frequency, period = 1.0 / frequency;
@@ -196,7 +196,7 @@ DispersionMeasurement measure_dispersion(const BubblyMedium& medium, double freq
     group = 2 * dw / dk;
   }
   const double onset_periods = 4.0, window_periods = 8.0;
-  double t_a = onset_periods * period + 2 * period;
+  double t_a = (onset_periods + 2 + extra_settle_periods) * period;
   if (propagating) t_a += d_max / group;
   const long a_periods = static_cast<long>(std::ceil(t_a / period));
   const long b_periods = a_periods + static_cast<long>(window_periods);
@@ -447,7 +447,10 @@ std::vector<Check> dispersion_case(bool quick) {
   std::vector<Check> out;
   const double f0 = medium.omega0() / (2 * pi);
   for (double f : dispersion_frequencies(medium, quick)) {
-    const DispersionMeasurement m = measure_dispersion(medium, f, quick ? 20.0 : 40.0);
+    // In the band the full run waits out the onset's ringing (measure_dispersion).
+    const bool band = medium.k_squared(2 * pi * f) < 0.0;
+    const DispersionMeasurement m =
+        measure_dispersion(medium, f, quick ? 20.0 : 40.0, band && !quick ? 32.0 : 0.0);
     const std::string at = fmt::format("f = {:.3f} MHz ({:.2f} f0)", f / 1e6, f / f0);
     if (m.k_squared_expected > 0) {
       out.push_back(match("dispersion", "phase speed, " + at, "m/s", m.phase_speed,

@@ -59,8 +59,14 @@ struct DispersionMeasurement {
   double length = 0.0;  ///< layer, m
 };
 /// `cells_per_length`: cells per wavelength (or per decay length in the band).
+/// `extra_settle_periods`: periods more to wait after the onset before the lock-in's window.
+/// The inviscid bubbles near the driven boundary keep ringing at about f0 after the onset, and
+/// that ringing disperses only slowly (its group velocity is near 0); in the band it leaks
+/// into the 8-period lock-in and biases the decay rate: -1.0% with no extra periods, -0.03%
+/// with 32 (docs/validation.md).
 DispersionMeasurement measure_dispersion(const BubblyMedium& medium, double frequency,
-                                         double cells_per_length = 40.0);
+                                         double cells_per_length = 40.0,
+                                         double extra_settle_periods = 0.0);
 /// The frequencies verification.md asks for: below 0.5 f0, inside the band, above 1.5 f_top.
 std::vector<double> dispersion_frequencies(const BubblyMedium& medium, bool quick);
 

@@ -62,7 +62,8 @@ TEST_CASE("dispersion relation: the opaque band of K0 = 1e-4, R0 = 5 um at 1 atm
       // In the band k is imaginary: no wave propagates, the field falls as exp(-|k| depth)
       // from the driven boundary. That decay is the band's "strong attenuation" (the model has
       // no dissipation); its rate against |k|, and the amplitude down by more than 5 over
-      // 2.5 decay lengths.
+      // 2.5 decay lengths. (Here, without extra settling, the rate is about 1% low: the
+      // onset's ringing near f0, measure_dispersion; `bubbly validate` waits it out.)
       CHECK(m.decay_rate == Approx(m.decay_expected).epsilon(0.1));
       CHECK(m.amplitude_ratio < 0.2);
     }
