@@ -69,3 +69,25 @@ TEST_CASE("dispersion relation: the opaque band of K0 = 1e-4, R0 = 5 um at 1 atm
     }
   }
 }
+
+// Not in ctest (hidden tag; about 1 min): the in-band decay rate against the wait before the
+// lock-in's window, the table of docs/grid-solver.md. Run with
+//   build/tests/test_linear_waves "[settle]"
+TEST_CASE("dispersion relation: the in-band decay rate once the onset's ringing has left",
+          "[.][settle]") {
+  const BubblyMedium medium;
+  const double f0 = medium.omega0() / (2 * std::numbers::pi);
+  const double f_top = medium.omega_top() / (2 * std::numbers::pi);
+  const double f = 0.5 * (f0 + f_top);
+  double last = 0.0, expected = 0.0;
+  for (double extra : {0.0, 8.0, 16.0, 32.0}) {
+    const DispersionMeasurement m = measure_dispersion(medium, f, 20.0, extra);
+    std::cout << fmt::format("{:2.0f} periods more: decay {:.1f} 1/m (relation {:.1f}), {:+.2f}%\n",
+                             extra, m.decay_rate, m.decay_expected,
+                             100.0 * (m.decay_rate / m.decay_expected - 1.0));
+    last = m.decay_rate;
+    expected = m.decay_expected;
+  }
+  // The inviscid van Wijngaarden relation's |k| (as above), once the transient is gone.
+  CHECK(last == Approx(expected).epsilon(1e-3));
+}
