@@ -11,6 +11,7 @@
 #   seed_{cuda,cpu2,cpuall}.json  the seed scene to SEED_T_END (default 0.2 ms) on the GPU, on
 #                           2 CPU cores (taskset -c 0,1), on all cores
 #   ode_cpu1.json           CVODE and dopri5 on one CPU core at 1e-6 in R (the 1000x target)
+#   study.csv               cases/studies/seed_tradeoff_gpu.toml: the recommended points on the GPU
 #   seed_cuda_10ms.json     the seed scene to 10 ms on the GPU, with what time is left
 # Finishes within 9 minutes: each part has a time limit, cut further so that the whole stays
 # within 520 s (GPU_BENCH_DEADLINE); a part that runs out says so and the rest goes on.
@@ -79,6 +80,10 @@ seed() {  # name, seconds, launcher ("" or a taskset prefix), then extra --set a
 seed cuda 60 "" --set backend=cuda
 seed cpu2 120 "taskset -c 0,1" --set threads=2
 seed cpuall 90 "" --set "threads=$(nproc)"
+# The points of docs/speed-accuracy.md's recommendations on the GPU (its missing column).
+part 90 "study gpu" "$bin/bubbly" study cases/studies/seed_tradeoff_gpu.toml --jobs 1 \
+  -o "$work/study_gpu" --no-plot --quiet
+cp "$work/study_gpu/"*.csv "$out/" 2>/dev/null
 # The seed scene to 10 ms on the GPU with its default output, in what time is left.
 part 600 "seed cuda 10 ms" "$bin/bubbly" run cases/decompression_1d.toml -o "$work/seed_10ms" \
   --set backend=cuda --quiet
