@@ -29,7 +29,8 @@ CheckpointReader read_run_checkpoint(const std::string& dir);
 class CheckpointPolicy {
  public:
   CheckpointPolicy() = default;
-  /// From the scene's keys; none at all with backend = "cuda" (a restart refuses it).
+  /// From the scene's keys. Where a stepper takes the steps (the resident layer of backend =
+  /// "cuda"), they are looked at only at the output times, where it returns.
   static CheckpointPolicy from_scene(const Scene& scene);
   bool enabled() const { return interval_ > 0 || wall_interval_ > 0 || at_snapshots_; }
   /// Whether one is due at simulated time t (a snapshot written in this step or not).
