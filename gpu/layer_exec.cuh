@@ -22,15 +22,13 @@ __device__ inline double* next_half(double* shared, int& parity) {
   return shared + 64 * parity;
 }
 
-/// The largest (Max) or the smallest of one value per thread over the block (blockDim.x a
-/// multiple of 32, at most 1024), returned to every thread, for one barrier: across each warp
-/// by shuffles, then every thread over the warps' results. Exact in any order, as max and
-/// min are.
-template <bool Max>
-__device__ double block_extreme(double* shared, int& parity, double m) {
+/// The largest of one value per thread over the block (blockDim.x a multiple of 32, at most
+/// 1024), returned to every thread, for one barrier: across each warp by shuffles, then every
+/// thread over the warps' results. Exact in any order, as a maximum is.
+__device__ inline double block_max(double* shared, int& parity, double m) {
   for (int lane_mask = 16; lane_mask > 0; lane_mask >>= 1) {
     const double o = __shfl_xor_sync(0xffffffffu, m, lane_mask);
-    if (Max ? m < o : o < m) m = o;
+    if (m < o) m = o;
   }
   double* half = next_half(shared, parity);
   if ((threadIdx.x & 31u) == 0) half[threadIdx.x / 32] = m;
@@ -38,7 +36,7 @@ __device__ double block_extreme(double* shared, int& parity, double m) {
   double r = half[0];
   for (unsigned w = 1; w < blockDim.x / 32; ++w) {
     const double o = half[w];
-    if (Max ? r < o : o < r) r = o;
+    if (r < o) r = o;
   }
   return r;
 }
@@ -59,11 +57,30 @@ __device__ inline MaxPair block_max_pair(double* shared, int& parity, MaxPair m)
   return r;
 }
 
-/// The block size must be a multiple of 32, at most 1024 (block_extreme).
-struct BlockExec {
-  double* shared;  ///< block_reduction_doubles of shared memory
-  int parity = 0;  ///< block_extreme's half of `shared`
+/// What both device executors share: the bubble counters, kept per thread and added into
+/// the totals by one atomic each (then the executor's barrier), and the atomics.
+struct DeviceCounters {
   unsigned long long counts[layer_stat_count] = {};
+
+  __device__ void count(int slot, long long v) {
+    counts[slot] += static_cast<unsigned long long>(v);
+  }
+  __device__ void add_counts(unsigned long long* totals) {
+    for (int k = 0; k < layer_stat_count; ++k)
+      if (counts[k]) atomicAdd(totals + k, counts[k]), counts[k] = 0;
+  }
+  __device__ unsigned long long increment(unsigned long long* counter) {
+    return atomicAdd(counter, 1ull);
+  }
+  __device__ void lower(int* slot, int v) { atomicMin(slot, v); }
+};
+
+/// The block size must be a multiple of 32, at most 1024 (block_max).
+struct BlockExec : DeviceCounters {
+  double* shared;  ///< block_reduction_doubles of shared memory
+  int parity = 0;  ///< block_max's half of `shared`
+
+  __device__ explicit BlockExec(double* s) : shared(s) {}
 
   template <class F>
   __device__ void for_each(long n, F&& f) {
@@ -78,13 +95,7 @@ struct BlockExec {
   }
   template <class F>
   __device__ double max(long n, double init, F&& f) {
-    return block_extreme<true>(shared, parity,
-                               extreme_over<true>(threadIdx.x, blockDim.x, n, init, f));
-  }
-  template <class F>
-  __device__ double min(long n, double init, F&& f) {
-    return block_extreme<false>(shared, parity,
-                                extreme_over<false>(threadIdx.x, blockDim.x, n, init, f));
+    return block_max(shared, parity, max_over(threadIdx.x, blockDim.x, n, init, f));
   }
   template <class F>
   __device__ MaxPair max_pair(long n, MaxPair init, F&& f) {
@@ -99,18 +110,10 @@ struct BlockExec {
   __device__ void lead(F&& f) {
     if (threadIdx.x == 0) f();
   }
-  __device__ void count(int slot, long long v) {
-    counts[slot] += static_cast<unsigned long long>(v);
-  }
   __device__ void flush(unsigned long long* totals) {
-    for (int k = 0; k < layer_stat_count; ++k)
-      if (counts[k]) atomicAdd(totals + k, counts[k]), counts[k] = 0;
+    add_counts(totals);
     __syncthreads();
   }
-  __device__ unsigned long long increment(unsigned long long* counter) {
-    return atomicAdd(counter, 1ull);
-  }
-  __device__ void lower(int* slot, int v) { atomicMin(slot, v); }
 };
 
 /// A double as an unsigned key in the same order (non-NaN values): a max over keys by
@@ -126,12 +129,13 @@ __device__ inline double from_ordered_key(unsigned long long k) {
 
 /// The block size as for BlockExec; `slots` are grid_reduction_slots zeroed words of global
 /// memory.
-struct GridExec {
+struct GridExec : DeviceCounters {
   double* shared;  ///< block_reduction_doubles of shared memory
   unsigned long long* slots;
   int turn = 0;    ///< the pair of slots of the next reduction, 0 1 2 0 ... (every thread)
-  int parity = 0;  ///< block_extreme's half of `shared`
-  unsigned long long counts[layer_stat_count] = {};
+  int parity = 0;  ///< block_max's half of `shared`
+
+  __device__ GridExec(double* s, unsigned long long* grid_slots) : shared(s), slots(grid_slots) {}
 
   __device__ static void sync() { cooperative_groups::this_grid().sync(); }
   __device__ static long first() {
@@ -176,13 +180,8 @@ struct GridExec {
   }
   template <class F>
   __device__ double max(long n, double init, F&& f) {
-    const double m = extreme_over<true>(first(), stride(), n, init, f);
-    return from_ordered_key(combine(ordered_key(block_extreme<true>(shared, parity, m))));
-  }
-  template <class F>
-  __device__ double min(long n, double init, F&& f) {
-    const double m = extreme_over<false>(first(), stride(), n, init, f);
-    return from_ordered_key(~combine(~ordered_key(block_extreme<false>(shared, parity, m))));
+    const double m = max_over(first(), stride(), n, init, f);
+    return from_ordered_key(combine(ordered_key(block_max(shared, parity, m))));
   }
   template <class F>
   __device__ MaxPair max_pair(long n, MaxPair init, F&& f) {
@@ -200,18 +199,10 @@ struct GridExec {
   __device__ void lead(F&& f) {
     if (is_lead()) f();
   }
-  __device__ void count(int slot, long long v) {
-    counts[slot] += static_cast<unsigned long long>(v);
-  }
   __device__ void flush(unsigned long long* totals) {
-    for (int k = 0; k < layer_stat_count; ++k)
-      if (counts[k]) atomicAdd(totals + k, counts[k]), counts[k] = 0;
+    add_counts(totals);
     sync();
   }
-  __device__ unsigned long long increment(unsigned long long* counter) {
-    return atomicAdd(counter, 1ull);
-  }
-  __device__ void lower(int* slot, int v) { atomicMin(slot, v); }
 };
 
 }  // namespace bubbly::gpu

@@ -111,14 +111,14 @@ struct LayerArrays {
   LayerScalars* s;
 };
 
-/// The largest (Max) or smallest of init and f(i) over the items first, first + stride, ...
-/// below n (one executor thread's share), NaN values skipped as std::max(m, x) skips them.
-template <bool Max, class F>
-BUBBLY_HD double extreme_over(long first, long stride, long n, double init, F&& f) {
+/// The largest of init and f(i) over the items first, first + stride, ... below n (one
+/// executor thread's share), NaN values skipped as std::max(m, x) skips them.
+template <class F>
+BUBBLY_HD double max_over(long first, long stride, long n, double init, F&& f) {
   double m = init;
   for (long i = first; i < n; i += stride) {
     const double x = f(i);
-    if (Max ? m < x : x < m) m = x;
+    if (m < x) m = x;
   }
   return m;
 }
@@ -138,7 +138,7 @@ BUBBLY_HD inline void raise_pair(MaxPair& m, const MaxPair& x) {
   if (m.b < x.b) m.b = x.b;
 }
 
-/// max_pair's share of one executor thread (extreme_over for two values).
+/// max_pair's share of one executor thread (max_over for two values).
 template <class F>
 BUBBLY_HD MaxPair max_pair_over(long first, long stride, long n, MaxPair init, F&& f) {
   MaxPair m = init;
@@ -147,7 +147,7 @@ BUBBLY_HD MaxPair max_pair_over(long first, long stride, long n, MaxPair init, F
 }
 
 /// The host executor: every phase a plain loop, in index order. An executor provides
-/// for_each (a phase over n items, then a barrier), any / max / min (the same, reduced; the
+/// for_each (a phase over n items, then a barrier), any / max (the same, reduced; the
 /// result is the same for every thread), max_pair (two maxima at once), serial (one thread, then a
 /// barrier), lead (one thread, no barrier: for writes that no other thread reads before the next
 /// barrier), count (the bubble counters, kept per thread and added into the totals by flush) and
@@ -171,11 +171,7 @@ struct HostExec {
   /// max(init, f(0), ..., f(n-1)), NaN values skipped as std::max(m, x) skips them.
   template <class F>
   double max(long n, double init, F&& f) {
-    return extreme_over<true>(0, 1, n, init, f);
-  }
-  template <class F>
-  double min(long n, double init, F&& f) {
-    return extreme_over<false>(0, 1, n, init, f);
+    return max_over(0, 1, n, init, f);
   }
   template <class F>
   MaxPair max_pair(long n, MaxPair init, F&& f) {

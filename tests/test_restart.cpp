@@ -84,6 +84,14 @@ std::string folder_difference(const fs::path& a, const fs::path& b) {
   return "";
 }
 
+/// The lines of `file` (a CSV table: header and rows).
+long line_count(const fs::path& file) {
+  std::ifstream in(file);
+  long rows = 0;
+  for (std::string line; std::getline(in, line);) ++rows;
+  return rows;
+}
+
 /// Runs `scene` with `sets` uninterrupted into `reference`, then again into `dir` killed by
 /// SIGKILL right after its `kill_after`-th checkpoint and continued with --restart; returns
 /// the difference between the two folders ("" when they are the same).
@@ -126,10 +134,7 @@ TEST_CASE("a restarted sph run equals the uninterrupted one, byte for byte", "[r
     CHECK(killed_and_restarted(sph_scene, sph_sets, ref, dir, kill_after) == "");
   }
   // The scene must exercise the gas phase's event rows across the restart.
-  std::ifstream stages(ref / "stages.csv");
-  long rows = 0;
-  for (std::string line; std::getline(stages, line);) ++rows;
-  CHECK(rows > 1);
+  CHECK(line_count(ref / "stages.csv") > 1);
 }
 
 TEST_CASE("a restarted cuda run equals the uninterrupted one, byte for byte", "[restart]") {
@@ -147,10 +152,7 @@ TEST_CASE("a restarted cuda run equals the uninterrupted one, byte for byte", "[
     CHECK(killed_and_restarted(sph_scene, sets, ref, dir, kill_after) == "");
   }
   unsetenv("BUBBLY_TEST_EMULATE_DEVICE");
-  std::ifstream stages(ref / "stages.csv");
-  long rows = 0;
-  for (std::string line; std::getline(stages, line);) ++rows;
-  CHECK(rows > 1);
+  CHECK(line_count(ref / "stages.csv") > 1);
 }
 
 TEST_CASE("a restarted grid run equals the uninterrupted one, byte for byte", "[restart]") {
