@@ -31,7 +31,6 @@ void check_resident_layer_scene(const Scene& scene) {
                                   key, v, why, value));
   };
   require("sph.density", "continuity", "integrates the continuity equation");
-  require("sph.time_integrator", "predictor_corrector", "takes predictor-corrector steps");
   require("sph.left_boundary", "wall", "has the mirror wall at x = 0");
   require("sph.kernel", "cubic_spline", "is built for the cubic spline");
   if (scene.string("eos.closure") != "three_stage")
@@ -105,6 +104,7 @@ class EngineFor final : public ResidentLayer::Engine {
     m.tol.atol[1] = gs.atol[1];
     m.ctl = gs.control;
     m.strang = strang;
+    m.verlet = ss.time_integrator == "verlet";
     bind_host_arrays();
 #ifdef BUBBLY_HAVE_CUDA
     if (where_ == ResidentLayer::Where::device && own_device) {

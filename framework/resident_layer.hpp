@@ -20,8 +20,8 @@
 namespace bubbly {
 
 /// SceneError (naming the key and its value) unless the resident layer supports every choice
-/// of an SPH scene with the three-stage closure: 1D, continuity density, predictor_corrector,
-/// a wall at x = 0, frozen-density coupling, an integrator that runs on the device.
+/// of an SPH scene with the three-stage closure: 1D, continuity density, a wall at x = 0,
+/// frozen-density coupling, an integrator that runs on the device.
 void check_resident_layer_scene(const Scene& scene);
 
 class ResidentLayer final : public Stepper {

@@ -49,6 +49,8 @@ struct LayerModel {
   ode::Tolerances<Medium::size> tol{};
   ode::StepControl ctl{};
   bool strang = true;  ///< sph.splitting: bubbles dt/2, hydrodynamics dt, bubbles dt/2; or Lie
+  bool verlet =
+      false;  ///< sph.time_integrator: Verlet (drift-kick-drift), else predictor-corrector
   /// bubble.ring_phase where the bubbles bound the step (K0 > 0), else 0: no bound.
   double ring_phase = 0.0;
 };
@@ -362,9 +364,11 @@ BUBBLY_HD inline double layer_prepare_one(const LayerModel<Kernel, Medium>& M, c
 
 /// The cell list of the current positions (CellList<1>::build), whose extremes `x_range`
 /// are given: the frame, each particle's cell, the particles sorted by (cell, index) and each
-/// one's place in that order; and in the phase that bins them, the pressure for the sweep
-/// (layer_prepare_one) and the fastest signal speed.
-template <class Exec, class Kernel, class Medium>
+/// one's place in that order; and, for a momentum sweep (Prepare), in the phase that bins
+/// them, the pressure for the sweep (layer_prepare_one) and the fastest signal speed. (A
+/// continuity sweep reads no pressure, and the CPU evaluates none for it: the foam's closure
+/// is an iteration from its last value, so an extra evaluation would show in the last bits.)
+template <bool Prepare = true, class Exec, class Kernel, class Medium>
 BUBBLY_HD void layer_cells(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
                            MaxPair x_range) {
   const long n = M.n;
@@ -392,11 +396,12 @@ BUBBLY_HD void layer_cells(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
   const MaxPair r = ex.max_pair(n, {0.0, 0.0}, [&](long s) {
     const int i = A.by_cell[s], ci = cell(i);
     A.cell[i] = ci;
-    const double c = layer_prepare_one(M, A, i);
+    double c = 0.0;
+    if constexpr (Prepare) c = layer_prepare_one(M, A, i);
     const int j = s + 1 < n ? A.by_cell[s + 1] : -1;
     return MaxPair{j >= 0 && before(cell(j), j, ci, i) ? 1.0 : 0.0, c};
   });
-  ex.lead([&] { A.s->c_max = r.b; });
+  if constexpr (Prepare) ex.lead([&] { A.s->c_max = r.b; });
   // Sorted, the order and the places in it (slot, kept its inverse) stand as they are.
   if (r.a == 0.0) return;
   detail::transposition_passes(ex, A.by_cell, n,
@@ -404,9 +409,11 @@ BUBBLY_HD void layer_cells(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
   ex.for_each(n, [&](long s) { A.slot[A.by_cell[s]] = static_cast<int>(s); });
 }
 
-/// The momentum and continuity sweep with the wall and the outer surface
-/// (SphHydro::sweep<true, true>).
-template <class Exec, class Kernel, class Medium>
+/// The momentum and / or continuity sweep with the wall, and for momentum the outer surface
+/// (SphHydro::sweep<Momentum, Continuity>). A continuity sweep leaves the accelerations, the
+/// neighbour counts, the bound's mu and the boundary forces as the last momentum sweep left
+/// them; a momentum sweep leaves the density rates.
+template <bool Momentum = true, bool Continuity = true, class Exec, class Kernel, class Medium>
 BUBBLY_HD void layer_sweep(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A) {
   const long n = M.n;
   const auto& rule = M.pair;
@@ -424,12 +431,13 @@ BUBBLY_HD void layer_sweep(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
       if (A.x[j] < M.radius) f(k++, j);
     }
   };
-  ex.lead([&] {
-    int count = 0;
-    for_each_near([&](int, int) { ++count; });
-    A.s->near_count = count;
-  });
-  const double mu_max = ex.max(n, 0.0, [&](long il) {
+  if constexpr (Momentum)
+    ex.lead([&] {
+      int count = 0;
+      for_each_near([&](int, int) { ++count; });
+      A.s->near_count = count;
+    });
+  const auto pair_sums = [&](long il) {
     const int i = static_cast<int>(il);
     double a[1] = {0.0}, drho = 0.0, mu = 0.0;
     const double xi = A.x[i], vi = A.v[i];
@@ -444,11 +452,11 @@ BUBBLY_HD void layer_sweep(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
       if (r2 >= rule.r2max || j == i) continue;
       ++count;
       const double dv[1] = {vi - A.v[j]};
-      sph_pair_rates<true, true>(rule, si, dx, dv, r2, A.m[j], A.rho[j], A.pr2[j], A.c[j], a, drho,
-                                 mu);
+      sph_pair_rates<Momentum, Continuity>(rule, si, dx, dv, r2, A.m[j], A.rho[j], A.pr2[j], A.c[j],
+                                           a, drho, mu);
     }
-    A.acc[i] = a[0];
-    A.drho[i] = drho;
+    if constexpr (Momentum) A.acc[i] = a[0];
+    if constexpr (Continuity) A.drho[i] = drho;
     if (xi < M.radius) {
       // A wall particle: its pull from the images of the wall particles, added after its
       // own pairs, as the CPU adds them.
@@ -462,16 +470,23 @@ BUBBLY_HD void layer_sweep(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
         if (r2 >= rule.r2max) return;
         ++count;
         // The bound is taken over the layer's own pairs (the mirror pairs are left out).
-        sph_pair_rates<true, true>(rule, si, dx, dv, r2, A.m[j], A.rho[j], A.pr2[j], A.c[j], aw,
-                                   drho_w, mirror_mu);
+        sph_pair_rates<Momentum, Continuity>(rule, si, dx, dv, r2, A.m[j], A.rho[j], A.pr2[j],
+                                             A.c[j], aw, drho_w, mirror_mu);
       });
-      A.acc[i] += aw[0];
-      A.drho[i] += drho_w;
-      A.near_force[k_self] = A.m[i] * aw[0];
+      if constexpr (Momentum) {
+        A.acc[i] += aw[0];
+        A.near_force[k_self] = A.m[i] * aw[0];
+      }
+      if constexpr (Continuity) A.drho[i] += drho_w;
     }
-    A.neighbours[i] = count;
+    if constexpr (Momentum) A.neighbours[i] = count;
     return mu;
-  });
+  };
+  if constexpr (!Momentum) {
+    ex.for_each(n, pair_sums);
+    return;
+  }
+  const double mu_max = ex.max(n, 0.0, pair_sums);
   ex.lead([&] { A.s->mu_max = mu_max; });
   ex.serial([&] {
     double force = 0.0;
@@ -521,34 +536,86 @@ BUBBLY_HD void layer_sweep(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
   });
 }
 
+/// The extremes of x after f(i) has moved each particle (one phase).
+template <class Exec, class Kernel, class Medium, class Move>
+BUBBLY_HD MaxPair layer_move(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
+                             Move&& f) {
+  return ex.max_pair(M.n, no_positions(), [&](long i) {
+    f(i);
+    return MaxPair{-A.x[i], A.x[i]};
+  });
+}
+
+/// The boundary impulses and the ambient's work of a step of dt, by the thread that summed
+/// the forces in the momentum sweep.
+BUBBLY_HD inline void layer_add_impulses(LayerScalars& s, double dt) {
+  s.impulse += dt * s.wall_force;
+  s.ambient_impulse += dt * s.ambient_force;
+  s.ambient_work += dt * s.ambient_power;
+}
+
+/// One velocity-Verlet step of the hydrodynamics (SphHydro::step_verlet): drift dt/2 (x and
+/// rho), the momentum sweep at the midpoint with the velocity predicted by the last kick's
+/// acceleration, kick dt, drift dt/2 of x, the continuity sweep at the end, drift dt/2 of rho;
+/// after(i) as in layer_hydro. Two cell lists and two sweeps a step against the
+/// predictor-corrector's one of each: 11 barriers instead of 8, for a step that can be 3.3
+/// times longer (cfl 1 against 0.3) at about the same error (docs/speed-accuracy.md).
+template <class Exec, class Kernel, class Medium, class After>
+BUBBLY_HD void layer_hydro_verlet(Exec& ex, const LayerModel<Kernel, Medium>& M,
+                                  const LayerArrays& A, double dt, After&& after) {
+  const long n = M.n;
+  const double half = 0.5 * dt;
+  if (!A.s->have_rates) {
+    layer_cells<false>(ex, M, A, layer_move(ex, M, A, [](long) {}));
+    layer_sweep<false, true>(ex, M, A);
+    ex.lead([&] { A.s->have_rates = 1; });
+  }
+  layer_cells<true>(ex, M, A, layer_move(ex, M, A, [&](long i) {
+                      A.x[i] += half * A.v[i];
+                      A.rho[i] += half * A.drho[i];
+                      A.v0[i] = A.v[i];
+                      A.v[i] += half * A.acc[i];
+                    }));
+  layer_sweep<true, false>(ex, M, A);
+  ex.lead([&] { layer_add_impulses(*A.s, dt); });
+  layer_cells<false>(ex, M, A, layer_move(ex, M, A, [&](long i) {
+                       A.v[i] = A.v0[i] + dt * A.acc[i];
+                       A.x[i] += half * A.v[i];
+                     }));
+  layer_sweep<false, true>(ex, M, A);
+  const bool invalid = ex.any(n, [&](long i) {
+    A.rho[i] += half * A.drho[i];
+    const bool bad = !sph_admissible(A.rho[i], A.v[i]);
+    after(i);
+    return bad;
+  });
+  ex.lead([&] { A.s->invalid = invalid ? 1 : 0; });
+}
+
 /// One predictor-corrector step of the hydrodynamics (SphHydro::step_predictor_corrector),
 /// with after(i) run on each particle in the corrector's phase once it is corrected (the
 /// second bubble half-step of Strang splitting, which reads only the particle's own state).
 template <class Exec, class Kernel, class Medium, class After>
 BUBBLY_HD void layer_hydro(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
                            double dt, After&& after) {
+  if (M.verlet) {
+    layer_hydro_verlet(ex, M, A, dt, after);
+    return;
+  }
   const long n = M.n;
   if (!A.s->have_rates) {
-    layer_cells(ex, M, A, ex.max_pair(n, no_positions(), [&](long i) {
-      return MaxPair{-A.x[i], A.x[i]};
-    }));
+    layer_cells(ex, M, A, layer_move(ex, M, A, [](long) {}));
     layer_sweep(ex, M, A);
     ex.lead([&] { A.s->have_rates = 1; });
   }
   const double half = 0.5 * dt;
-  const MaxPair x_range = ex.max_pair(n, no_positions(), [&](long i) {
-    midpoint_predict(A.x[i], A.v[i], A.x0[i], A.v0[i], A.acc[i], half);
-    A.rho0[i] = A.rho[i];
-    A.rho[i] += half * A.drho[i];
-    return MaxPair{-A.x[i], A.x[i]};
-  });
-  layer_cells(ex, M, A, x_range);
+  layer_cells(ex, M, A, layer_move(ex, M, A, [&](long i) {
+                midpoint_predict(A.x[i], A.v[i], A.x0[i], A.v0[i], A.acc[i], half);
+                A.rho0[i] = A.rho[i];
+                A.rho[i] += half * A.drho[i];
+              }));
   layer_sweep(ex, M, A);
-  ex.lead([&] {  // the thread that summed the forces
-    A.s->impulse += dt * A.s->wall_force;
-    A.s->ambient_impulse += dt * A.s->ambient_force;
-    A.s->ambient_work += dt * A.s->ambient_power;
-  });
+  ex.lead([&] { layer_add_impulses(*A.s, dt); });  // the thread that summed the forces
   const bool invalid = ex.any(n, [&](long i) {
     midpoint_correct(A.x[i], A.v[i], A.x0[i], A.v0[i], A.acc[i], dt, half);
     A.rho[i] = A.rho0[i] + dt * A.drho[i];
@@ -634,7 +701,7 @@ BUBBLY_HD void layer_check(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
 /// A step takes 8 barriers (Strang, cell order unchanged, no foam): bubbles dt/2; predictor
 /// with the extremes of x; cells with the pressure; the pair sweep with the wall; the outer
 /// surface; corrector with bubbles dt/2; closure with stage 1 -> 2; the rate filter and
-/// stage 2 <-> 3 with the next step's ring rate.
+/// stage 2 <-> 3 with the next step's ring rate. Verlet takes 11 (layer_hydro_verlet).
 template <class Method, class Exec, class Kernel, class Medium>
 BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
                             double target, double t_stop, long max_steps, StepRule rule) {

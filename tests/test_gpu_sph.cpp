@@ -69,6 +69,44 @@ TEST_CASE("gpu sph: the seed scene's first 1000 steps with fixed bubble steps ma
   CHECK(difference(gpu, cpu, {"x", "rho", "Rdot"}) <= 1e-12);
 }
 
+TEST_CASE("gpu sph: Verlet steps, 1000 of them with fixed bubble steps, match the CPU",
+          "[gpu][sph]") {
+  require_device();
+  // Two sweeps a step, each after a barrier of its own: the check that no phase reads a rate
+  // the other sweep is writing.
+  const Scene scene = seed(5e-5, 1e-2,
+                           {"integrator.integrator=\"rk4\"", "integrator.fixed_step=2e-10",
+                            "sph.time_integrator=\"verlet\"", "sph.cfl=1"});
+  ParticleSimulation cpu(scene), gpu(scene);
+  gpu.use_device_layer(false);
+  cpu.run_quiet(1000);
+  gpu.run_quiet(1000);
+  REQUIRE(gpu.scheduler().steps() == 1000);
+  std::printf("Verlet, rk4, 1000 steps to t = %.4g s:\n", gpu.scheduler().time());
+  CHECK(difference(gpu, cpu, {"p", "v", "R", "x", "rho", "Rdot"}) <= 1e-12);
+}
+
+TEST_CASE("gpu sph: a layer on a cooperative grid (more than 8192 particles) matches the CPU",
+          "[gpu][sph]") {
+  require_device();
+  // 20000 particles: above gpu::grid_threshold, so the phases are separated by grid-wide
+  // syncs and reduced through the rotating slots (GridExec), not one block's barriers.
+  for (const char* integrator : {"predictor_corrector", "verlet"}) {
+    const Scene scene = seed(2.5e-6, 1e-2,
+                             {"integrator.integrator=\"rk4\"", "integrator.fixed_step=2e-10",
+                              fmt::format("sph.time_integrator=\"{}\"", integrator)});
+    ParticleSimulation cpu(scene), gpu(scene);
+    REQUIRE(cpu.store().size() > 8192);
+    gpu.use_device_layer(false);
+    cpu.run_quiet(200);
+    gpu.run_quiet(200);
+    REQUIRE(gpu.scheduler().steps() == 200);
+    std::printf("%s, %zu particles on a grid, 200 steps:\n", integrator, cpu.store().size());
+    INFO(integrator);
+    CHECK(difference(gpu, cpu, {"p", "v", "R", "x", "rho", "Rdot"}) <= 1e-12);
+  }
+}
+
 TEST_CASE(
     "gpu sph: the seed scene's first 1000 steps with dopri5 match the CPU within its "
     "tolerance",

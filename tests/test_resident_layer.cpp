@@ -137,6 +137,24 @@ TEST_CASE("resident layer: rk4, hyperbolic law, p_void = zero, Lie splitting, ga
   check_same(g, "gauge pressure, continuity rate, rosenbrock");
 }
 
+TEST_CASE("resident layer: Verlet steps, the same bits as the operators", "[resident]") {
+  // Two sweeps a step (momentum at the midpoint, continuity at the end), each with its own
+  // cell list: each must leave the rates it does not write as the other left them.
+  Pair p(seed(5e-5, 1e-2, {"sph.time_integrator=\"verlet\"", "sph.cfl=1"}));
+  p.run(1000);
+  check_same(p, "seed L/1000, Verlet cfl 1, 1000 steps");
+  CHECK(p.cpu.scheduler().steps() == 1000);
+  // Through the stages, with the foam's cell rates and the outer surface's lone particle.
+  Pair stages(
+      seed(5e-4, 7e-4, {"dt_out=1e-6", "bubble.ring_phase=0", "sph.time_integrator=\"verlet\""}));
+  test::SumsRecorder cpu_sums(stages.cpu), emulated_sums(stages.emulated);
+  stages.cpu.run_quiet(-1, &cpu_sums);
+  stages.emulated.run_quiet(-1, &emulated_sums);
+  check_same(stages, "seed L/100 to 0.7 ms, Verlet");
+  CHECK(emulated_sums.rows == cpu_sums.rows);
+  CHECK(Pair::stage_rows(stages.cpu).size() > 2);
+}
+
 TEST_CASE("resident layer: what it does not carry is refused, naming the key", "[resident]") {
   auto refusal = [](const std::vector<std::string>& more) {
     try {
@@ -148,8 +166,6 @@ TEST_CASE("resident layer: what it does not carry is refused, naming the key", "
     return std::string();
   };
   CHECK(refusal({"sph.density=\"summation\""}).find("key 'sph.density'") != std::string::npos);
-  CHECK(refusal({"sph.time_integrator=\"verlet\""}).find("key 'sph.time_integrator'") !=
-        std::string::npos);
   CHECK(refusal({"sph.left_boundary=\"free\""}).find("key 'sph.left_boundary'") !=
         std::string::npos);
   CHECK(refusal({"sph.kernel=\"wendland_c2\""}).find("\"wendland_c2\" is not supported") !=
