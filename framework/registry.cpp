@@ -260,7 +260,9 @@ bool cuda_backend(const Scene& scene) {
     scene.fail("backend",
                "the CUDA backend integrates the bubbles of SPH scenes (kind = \"sph\", "
                "eos.closure = \"three_stage\"); this scene runs on the CPU only");
-  check_resident_layer_scene(scene);
+  // With gas-phase laws the bubble batch alone goes to the GPU (GasPhaseOperator) and the
+  // hydrodynamics stays on the CPU: the resident layer's limits are for the runs it takes.
+  if (scene.strings("bubble.laws").empty()) check_resident_layer_scene(scene);
   return true;
 }
 

@@ -59,6 +59,13 @@ TEST_CASE("gpu: backend = cuda is refused where the GPU would run nothing", "[gp
   CHECK(contains(liquid, "key 'backend'"));
   CHECK(contains(liquid, "integrates the bubbles of SPH scenes"));
   CHECK(refusal(seed_scene("cuda")).empty());
+  // With gas-phase laws the bubbles go to the GPU and the hydrodynamics stays on the CPU, so
+  // the resident layer's limits do not apply; the bubble batch's do.
+  const std::string henry = "bubble.laws=[\"henry\"]";
+  CHECK(refusal(seed_scene("cuda", {henry})).empty());
+  CHECK(refusal(seed_scene("cuda", {henry, "sph.time_integrator=\"verlet\""})).empty());
+  CHECK(contains(refusal(seed_scene("cuda", {henry, "integrator.integrator=\"cvode\""})),
+                 "cvode runs on the CPU only"));
 }
 
 TEST_CASE("gpu: backend = cuda takes the device, or stops with a clear message without one",
