@@ -46,6 +46,13 @@ std::vector<double> densities(long n, double lo = 0.99, double width = 0.015) {
   return rho;
 }
 
+/// The densities one ulp up: the CPU batch at these is the CPU's own spread under round-off,
+/// the yardstick for a GPU run whose exp, log and pow differ from glibc's by an ulp or two.
+std::vector<double> one_ulp_up(std::vector<double> rho) {
+  for (double& r : rho) r = std::nextafter(r, 2.0 * r);
+  return rho;
+}
+
 /// Every bubble at rest at R0: y = (R0 ..., 0 ...), stride n.
 std::vector<double> at_rest(long n) {
   std::vector<double> y(static_cast<size_t>(2 * n), 0.0);
@@ -166,6 +173,7 @@ TEST_CASE("gpu: adaptive steps agree with the CPU batch within the integrator's 
   for (Method m : {Method::dopri5, Method::rosenbrock}) {
     INFO(ode::method_name(m));
     const Run cpu = on_cpu(m, rho, t1, tolerances(1e-8), {});
+    const Run cpu_ulp = on_cpu(m, one_ulp_up(rho), t1, tolerances(1e-8), {});
     const Run gpu = on_gpu(batch, m, rho, t1, tolerances(1e-8), {});
     REQUIRE(cpu.result.ok());
     REQUIRE(gpu.result.ok());
@@ -182,8 +190,16 @@ TEST_CASE("gpu: adaptive steps agree with the CPU batch within the integrator's 
     CHECK(static_cast<double>(gpu.result.stats.steps) == Approx(steps).epsilon(1e-3));
     CHECK(static_cast<double>(gpu.result.stats.rhs_evals) ==
           Approx(static_cast<double>(cpu.result.stats.rhs_evals)).epsilon(1e-3));
-    // The step proposed for the next call, per system.
-    for (size_t i = 0; i < rho.size(); i += 97) CHECK(gpu.h[i] == Approx(cpu.h[i]).epsilon(1e-6));
+    // The step proposed for the next call, per system: within 1e-6, or within ten times what
+    // an ulp of the density moves it by on the CPU. Rosenbrock's error estimate comes from a
+    // linear solve with I - gamma h J and is a difference of two solutions at rtol 1e-8, so
+    // its round-off, and the step it proposes, moves far more than dopri5's.
+    for (size_t i = 0; i < rho.size(); i += 97) {
+      const double spread = std::fabs(cpu_ulp.h[i] - cpu.h[i]);
+      INFO("system " << i << ": h GPU " << gpu.h[i] << ", CPU " << cpu.h[i]
+                     << ", CPU at one ulp up " << cpu_ulp.h[i]);
+      CHECK(std::fabs(gpu.h[i] - cpu.h[i]) <= std::max(1e-6 * cpu.h[i], 10.0 * spread));
+    }
   }
 }
 
@@ -209,15 +225,18 @@ TEST_CASE("gpu: failing systems are flagged with index, time and status, the oth
   for (Method m : {Method::dopri5, Method::rosenbrock}) {
     INFO(ode::method_name(m));
     const Run cpu = on_cpu(m, rho, 1e-5, tol, ctl);
+    const Run cpu_ulp = on_cpu(m, one_ulp_up(rho), 1e-5, tol, ctl);
     const Run gpu = on_gpu(batch, m, rho, 1e-5, tol, ctl);
-    std::printf("%s: the CPU batch's failures, then the GPU's\n",
+    std::printf("%s: the CPU batch's failures, at one ulp up, then the GPU's\n",
                 std::string(ode::method_name(m)).c_str());
     ode::print_failures(std::cout, cpu.result.failures);
+    ode::print_failures(std::cout, cpu_ulp.result.failures);
     ode::print_failures(std::cout, gpu.result.failures);
     // The CPU decides which fail and why (rosenbrock runs out of steps on the stretched
     // mixture instead).
     REQUIRE(cpu.result.failures.size() >= 2);
     REQUIRE(gpu.result.failures.size() == cpu.result.failures.size());
+    REQUIRE(cpu_ulp.result.failures.size() == cpu.result.failures.size());
     CHECK(gpu.result.stats.failures == cpu.result.stats.failures);
     std::vector<long> failed;
     for (size_t k = 0; k < cpu.result.failures.size(); ++k) {
@@ -226,7 +245,13 @@ TEST_CASE("gpu: failing systems are flagged with index, time and status, the oth
       CHECK(g.index == c.index);
       CHECK(g.status == c.status);
       CHECK(gpu.status[static_cast<size_t>(g.index)] == c.status);
-      CHECK(g.t == Approx(c.t).epsilon(1e-6).margin(1e-15));
+      // Where a system fails depends on every step before: a collapse to R ~ 6e-9 m, or the
+      // last of 5000 attempts. The time is compared within ten times what an ulp of the
+      // density moves it by on the CPU (or 1e-6 of it).
+      const double spread = std::fabs(cpu_ulp.result.failures[k].t - c.t);
+      INFO("system " << c.index << ": failed at " << g.t << " s on the GPU, " << c.t
+                     << " s on the CPU, " << cpu_ulp.result.failures[k].t << " s at one ulp up");
+      CHECK(std::fabs(g.t - c.t) <= std::max(1e-6 * c.t + 1e-15, 10.0 * spread));
     }
     CHECK(std::find(failed.begin(), failed.end(), compressed) != failed.end());
     CHECK(std::find(failed.begin(), failed.end(), broken) != failed.end());
@@ -358,38 +383,54 @@ TEST_CASE("gpu: a Henry-law batch agrees with the CPU batch, and conserves each 
     for (Method m : {Method::dopri5, Method::rosenbrock, Method::rk4}) {
       if (!fixed && m == Method::rk4) continue;
       INFO(ode::method_name(m) << (fixed ? ", fixed steps" : ", adaptive"));
-      std::vector<double> y_c = start(), y_g = start(), h_c(rho.size(), 0.0), h_g = h_c;
+      std::vector<double> y_c = start(), y_g = start(), y_u = start(), h_c(rho.size(), 0.0),
+                          h_g = h_c, h_u = h_c;
       const ode::BatchResult rc = ode::integrate_batch(
           m, [&](long i) { return sys.at_density(rho[static_cast<size_t>(i)]); }, n, 0.0, t1,
           {y_c.data(), 0, h_c.data(), nullptr}, tol, ctl, 2);
+      const std::vector<double> rho_u = one_ulp_up(rho);
+      const ode::BatchResult ru = ode::integrate_batch(
+          m, [&](long i) { return sys.at_density(rho_u[static_cast<size_t>(i)]); }, n, 0.0, t1,
+          {y_u.data(), 0, h_u.data(), nullptr}, tol, ctl, 2);
+      REQUIRE(ru.ok());
       const ode::BatchResult rg =
           batch.integrate(m, medium_h, rho.data(), n, 0.0, t1, {y_g.data(), 0, h_g.data(), nullptr},
                           tol.rtol, atol, ctl);
       REQUIRE(rc.ok());
       REQUIRE(rg.ok());
-      double dR = 0.0, dm = 0.0, dc = 0.0, gas = 0.0, grown = 0.0;
+      double dR = 0.0, dm = 0.0, dc = 0.0, gas = 0.0, grown = 0.0, uR = 0.0, um = 0.0, uc = 0.0;
       const double total0 = y_c[static_cast<size_t>(2 * n)] + M_l * y_c[static_cast<size_t>(3 * n)];
       for (long i = 0; i < n; ++i) {
         const auto k = static_cast<size_t>(i), N = static_cast<size_t>(n);
         dR = std::max(dR, std::fabs(y_g[k] / y_c[k] - 1.0));
         dm = std::max(dm, std::fabs(y_g[2 * N + k] / y_c[2 * N + k] - 1.0));
         dc = std::max(dc, std::fabs(y_g[3 * N + k] / y_c[3 * N + k] - 1.0));
+        uR = std::max(uR, std::fabs(y_u[k] / y_c[k] - 1.0));
+        um = std::max(um, std::fabs(y_u[2 * N + k] / y_c[2 * N + k] - 1.0));
+        uc = std::max(uc, std::fabs(y_u[3 * N + k] / y_c[3 * N + k] - 1.0));
         gas = std::max(gas, std::fabs((y_g[2 * N + k] + M_l * y_g[3 * N + k]) / total0 - 1.0));
         grown = std::max(grown, y_g[2 * N + k] / sys.laws.head.m0);
       }
       std::printf(
           "Henry batch, %s%s: GPU - CPU %.3g in R, %.3g in m, %.3g in c (relative); "
-          "gas grew up to %.4gx, conserved on the GPU to %.3g\n",
+          "gas grew up to %.4gx, conserved on the GPU to %.3g; the CPU at one ulp up: %.3g, "
+          "%.3g, %.3g\n",
           std::string(ode::method_name(m)).c_str(), fixed ? ", fixed steps" : "", dR, dm, dc, grown,
-          gas);
+          gas, uR, um, uc);
       CHECK(grown > 1.01);
       CHECK(gas < 1e-13);
-      // Fixed steps: the same operations (no FMA on either side), an ulp of exp/log apart.
-      // Adaptive: a tipped step decision costs at most the global error at rtol 1e-8.
-      const double bound = fixed ? 1e-12 : 1e-6;
-      CHECK(dR <= bound);
-      CHECK(dm <= bound);
-      CHECK(dc <= bound);
+      // Fixed steps: the same operations (no FMA on either side), an ulp of exp/log apart:
+      // within 1e-12, or ten times what an ulp of the density makes of the run on the CPU.
+      // (Rosenbrock's Jacobian is a forward difference over sqrt(eps) |y| here, which turns an
+      // ulp of the right-hand side into sqrt(eps) ~ 1.5e-8 of the Jacobian: its runs differ by
+      // ~1e-8 on the CPU itself.) Adaptive: a tipped step decision costs at most the global
+      // error at rtol 1e-8.
+      const auto bound = [&](double spread) {
+        return fixed ? std::max(1e-12, 10.0 * spread) : 1e-6;
+      };
+      CHECK(dR <= bound(uR));
+      CHECK(dm <= bound(um));
+      CHECK(dc <= bound(uc));
     }
   }
 }

@@ -6,12 +6,15 @@
 // the same order (the (cell, index) order of the CPU's cell list). What differs is the device's
 // exp, log and pow (within an ulp of glibc's; CUDA C Programming Guide, "Mathematical
 // Functions", double precision) and, with an adaptive integrator, a step decision that such an
-// ulp may tip. tests/test_resident_layer.cpp checks the same phases on the host to the bit;
+// ulp may tip. What such ulps make of a run is measured by the CPU itself: the same run with
+// the initial pressure one ulp up (check_within_round_off). tests/test_resident_layer.cpp
+// checks the same phases on the host to the bit;
 // this test checks the CUDA mechanics (barriers, memory, atomics). Exits 77 (ctest: skipped)
 // where there is no device.
 #include <fmt/format.h>
 
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -49,6 +52,32 @@ double difference(ParticleSimulation& gpu, ParticleSimulation& cpu,
   return worst;
 }
 
+/// The scene's initial pressure moved up by one ulp (the seed's unless given).
+std::string one_ulp_up(double p_initial = 1.519875e7) {
+  return fmt::format("sph.p_initial={:.17g}", std::nextafter(p_initial, 2.0 * p_initial));
+}
+
+/// The yardstick for round-off: the CPU's own spread, its run against the same run with the
+/// initial pressure one ulp up. The device's exp, log and pow differ from glibc's by an ulp
+/// or two at every evaluation, so the GPU cannot be expected closer to the CPU than a run
+/// disturbed once by an ulp is; it is required to be within `factor` times that (an ulp at
+/// every step against one at the start), per field, plus an ulp of the field's scale. Prints
+/// both differences per field.
+void check_within_round_off(ParticleSimulation& gpu, ParticleSimulation& cpu,
+                            ParticleSimulation& cpu_ulp, const std::vector<std::string>& fields,
+                            double factor = 10.0) {
+  std::printf("  field  GPU - CPU  CPU(ulp) - CPU\n");
+  for (const auto& f : fields) {
+    const auto ref = test::concatenated_fields(cpu.store(), {f});
+    const double d = test::relative_difference(test::concatenated_fields(gpu.store(), {f}), ref, 1);
+    const double spread =
+        test::relative_difference(test::concatenated_fields(cpu_ulp.store(), {f}), ref, 1);
+    std::printf("  %-6s %.3g  %.3g\n", f.c_str(), d, spread);
+    INFO(f << ": GPU - CPU " << d << ", CPU's own spread " << spread);
+    CHECK(d <= factor * spread + 2.2e-16);
+  }
+}
+
 }  // namespace
 
 TEST_CASE("gpu sph: the seed scene's first 1000 steps with fixed bubble steps match the CPU",
@@ -56,17 +85,24 @@ TEST_CASE("gpu sph: the seed scene's first 1000 steps with fixed bubble steps ma
   require_device();
   // rk4 with a fixed step: no step decision can tip, so the difference is round-off (the
   // device's transcendental functions) carried over 1000 steps.
-  const Scene scene =
-      seed(5e-5, 1e-2, {"integrator.integrator=\"rk4\"", "integrator.fixed_step=2e-10"});
-  ParticleSimulation cpu(scene), gpu(scene);
+  const std::vector<std::string> rk4{"integrator.integrator=\"rk4\"",
+                                     "integrator.fixed_step=2e-10"};
+  const Scene scene = seed(5e-5, 1e-2, rk4);
+  auto ulp = rk4;
+  ulp.push_back(one_ulp_up());
+  ParticleSimulation cpu(scene), gpu(scene), cpu_ulp(seed(5e-5, 1e-2, ulp));
   gpu.use_device_layer(false);
   cpu.run_quiet(1000);
   gpu.run_quiet(1000);
+  cpu_ulp.run_quiet(1000);
   REQUIRE(gpu.scheduler().steps() == 1000);
   std::printf("rk4, 1000 steps to t = %.4g s (CPU %.4g s):\n", gpu.scheduler().time(),
               cpu.scheduler().time());
+  // The issue's criterion (p, v, R to 1e-12), then every field against the CPU's own spread:
+  // R' is the most sensitive (on the CPU an ulp of the initial pressure moves it by 1.6e-11
+  // of its largest value over these 1000 steps, docs/performance.md).
   CHECK(difference(gpu, cpu, {"p", "v", "R"}) <= 1e-12);
-  CHECK(difference(gpu, cpu, {"x", "rho", "Rdot"}) <= 1e-12);
+  check_within_round_off(gpu, cpu, cpu_ulp, {"p", "v", "R", "x", "rho", "Rdot"});
 }
 
 TEST_CASE("gpu sph: Verlet steps, 1000 of them with fixed bubble steps, match the CPU",
@@ -74,16 +110,19 @@ TEST_CASE("gpu sph: Verlet steps, 1000 of them with fixed bubble steps, match th
   require_device();
   // Two sweeps a step, each after a barrier of its own: the check that no phase reads a rate
   // the other sweep is writing.
-  const Scene scene = seed(5e-5, 1e-2,
-                           {"integrator.integrator=\"rk4\"", "integrator.fixed_step=2e-10",
-                            "sph.time_integrator=\"verlet\"", "sph.cfl=1"});
-  ParticleSimulation cpu(scene), gpu(scene);
+  std::vector<std::string> keys{"integrator.integrator=\"rk4\"", "integrator.fixed_step=2e-10",
+                                "sph.time_integrator=\"verlet\"", "sph.cfl=1"};
+  const Scene scene = seed(5e-5, 1e-2, keys);
+  keys.push_back(one_ulp_up());
+  ParticleSimulation cpu(scene), gpu(scene), cpu_ulp(seed(5e-5, 1e-2, keys));
   gpu.use_device_layer(false);
   cpu.run_quiet(1000);
   gpu.run_quiet(1000);
+  cpu_ulp.run_quiet(1000);
   REQUIRE(gpu.scheduler().steps() == 1000);
   std::printf("Verlet, rk4, 1000 steps to t = %.4g s:\n", gpu.scheduler().time());
-  CHECK(difference(gpu, cpu, {"p", "v", "R", "x", "rho", "Rdot"}) <= 1e-12);
+  CHECK(difference(gpu, cpu, {"p", "v", "R"}) <= 1e-12);
+  check_within_round_off(gpu, cpu, cpu_ulp, {"p", "v", "R", "x", "rho", "Rdot"});
 }
 
 TEST_CASE("gpu sph: a layer on a cooperative grid (more than 8192 particles) matches the CPU",
@@ -124,37 +163,61 @@ TEST_CASE(
   CHECK(difference(gpu, cpu, {"p", "v", "R"}) <= 1e-7);
 }
 
-TEST_CASE("gpu sph: stages 1 -> 2 -> 3 at L/100 to 0.7 ms on the device as on the CPU",
+TEST_CASE("gpu sph: stages 1 -> 2 -> 3 at L/200 to 0.7 ms on the device as on the CPU",
           "[gpu][sph]") {
   require_device();
-  // The steps the hydrodynamics alone bounds, as in tests/test_resident_layer.cpp's run of the
-  // same stages (at L/100 the bubbles' bound of the step would set them).
-  const Scene scene = seed(5e-4, 7e-4, {"dt_out=1e-6", "bubble.ring_phase=0"});
-  ParticleSimulation cpu(scene), gpu(scene);
-  gpu.use_device_layer(false);
-  test::SumsRecorder cpu_sums(cpu), gpu_sums(gpu);
-  cpu.run_quiet(-1, &cpu_sums);
-  gpu.run_quiet(-1, &gpu_sums);
-  CHECK(gpu.scheduler().time() == cpu.scheduler().time());
-  const auto& rows_cpu = cpu.events()->rows;
-  const auto& rows_gpu = gpu.events()->rows;
-  std::printf("L/100 to 0.7 ms: %ld steps (CPU %ld), %zu stage changes (CPU %zu)\n",
-              gpu.scheduler().steps(), cpu.scheduler().steps(), rows_gpu.size(), rows_cpu.size());
-  // The same particles change stage in the same order (the rows' particle and stages).
-  REQUIRE(rows_gpu.size() == rows_cpu.size());
-  auto key = [](const std::string& row) {
-    const auto a = row.find(','), b = row.find(',', row.find(',', row.find(',', a + 1) + 1) + 1);
-    return row.substr(a, b - a);
-  };
-  for (std::size_t k = 0; k < rows_cpu.size(); ++k) CHECK(key(rows_gpu[k]) == key(rows_cpu[k]));
-  CHECK(difference(gpu, cpu, {"p", "v", "R", "K"}) <= 1e-6);
-  // The momentum and energy series, taken from the fields the device hands back at each
-  // output time.
-  REQUIRE(gpu_sums.rows.size() == cpu_sums.rows.size());
-  const std::size_t last = cpu_sums.rows.size() - 1;
-  const double E = cpu_sums.energy(last), mom = cpu_sums.value(last, "momentum");
-  CHECK(std::abs(gpu_sums.energy(last) - E) <= 1e-6 * std::abs(E));
-  CHECK(std::abs(gpu_sums.value(last, "momentum") - mom) <= 1e-6 * std::abs(mom));
+  // Runs that keep their energy (energy_gain 5e-5 and 6e-6 of the scale): 21 particles turn to
+  // foam and 4 fly off alone. (tests/test_resident_layer.cpp's L/100 run with ring_phase 0
+  // goes through 3 -> 2 as well, but there the predictor-corrector gains 0.23 of the energy's
+  // scale: one ulp of the initial pressure moves its final p by 1.5 times its largest value on
+  // the CPU itself, so it can only be compared to the bit, as that test does on the host.)
+  for (const auto& keys : std::vector<std::vector<std::string>>{
+           {"dt_out=1e-6"},
+           {"dt_out=1e-6", "bubble.ring_phase=0", "sph.time_integrator=\"verlet\""}}) {
+    auto ulp = keys;
+    ulp.push_back(one_ulp_up());
+    ParticleSimulation cpu(seed(2.5e-4, 7e-4, keys)), gpu(seed(2.5e-4, 7e-4, keys)),
+        cpu_ulp(seed(2.5e-4, 7e-4, ulp));
+    gpu.use_device_layer(false);
+    test::SumsRecorder cpu_sums(cpu), gpu_sums(gpu), ulp_sums(cpu_ulp);
+    cpu.run_quiet(-1, &cpu_sums);
+    gpu.run_quiet(-1, &gpu_sums);
+    cpu_ulp.run_quiet(-1, &ulp_sums);
+    INFO(keys.back());
+    CHECK(gpu.scheduler().time() == cpu.scheduler().time());
+    const auto& rows_cpu = cpu.events()->rows;
+    const auto& rows_gpu = gpu.events()->rows;
+    std::printf("L/200 to 0.7 ms, %s: %ld steps (CPU %ld), %zu stage changes (CPU %zu)\n",
+                keys.back().c_str(), gpu.scheduler().steps(), cpu.scheduler().steps(),
+                rows_gpu.size(), rows_cpu.size());
+    // The same particles change stage in the same order (the rows' particle and stages).
+    REQUIRE(rows_gpu.size() == rows_cpu.size());
+    auto key = [](const std::string& row) {
+      const auto a = row.find(','), b = row.find(',', row.find(',', row.find(',', a + 1) + 1) + 1);
+      return row.substr(a, b - a);
+    };
+    bool lone = false;
+    for (std::size_t k = 0; k < rows_cpu.size(); ++k) {
+      CHECK(key(rows_gpu[k]) == key(rows_cpu[k]));
+      lone = lone || key(rows_cpu[k]).find(",2,3") != std::string::npos;
+    }
+    CHECK(lone);
+    check_within_round_off(gpu, cpu, cpu_ulp, {"p", "v", "R", "K"});
+    // The momentum and energy series, taken from the fields the device hands back at each
+    // output time, against the CPU's own spread likewise.
+    REQUIRE(gpu_sums.rows.size() == cpu_sums.rows.size());
+    const std::size_t last = cpu_sums.rows.size() - 1;
+    const double E = cpu_sums.energy(last), mom = cpu_sums.value(last, "momentum");
+    const double dE = std::abs(gpu_sums.energy(last) - E),
+                 spread_E = std::abs(ulp_sums.energy(last) - E);
+    const double dmom = std::abs(gpu_sums.value(last, "momentum") - mom),
+                 spread_mom = std::abs(ulp_sums.value(last, "momentum") - mom);
+    std::printf("  energy %.3g (CPU's spread %.3g), momentum %.3g (%.3g), relative\n",
+                dE / std::abs(E), spread_E / std::abs(E), dmom / std::abs(mom),
+                spread_mom / std::abs(mom));
+    CHECK(dE <= 10.0 * spread_E + 1e-14 * std::abs(E));
+    CHECK(dmom <= 10.0 * spread_mom + 1e-14 * std::abs(mom));
+  }
 }
 
 TEST_CASE("gpu sph: backend = cuda runs the resident layer", "[gpu][sph]") {
@@ -177,11 +240,21 @@ TEST_CASE("gpu sph: an ensemble of layers in one launch, each as on the CPU alon
   LayerEnsemble ensemble(scenes, ResidentLayer::Where::device, false);
   ensemble.run();
   for (std::size_t k = 0; k < scenes.size(); ++k) {
-    ParticleSimulation alone(scenes[k]);
+    const double p_initial = 101325.0 * (100 + 10 * static_cast<double>(k));
+    ParticleSimulation alone(scenes[k]), alone_gpu(scenes[k]),
+        alone_ulp(seed(5e-4, 5e-5,
+                       {one_ulp_up(p_initial), "integrator.integrator=\"rk4\"",
+                        "integrator.fixed_step=2e-9"}));
+    alone_gpu.use_device_layer(false);
     alone.run_quiet();
+    alone_gpu.run_quiet();
+    alone_ulp.run_quiet();
     INFO("member " << k);
     CHECK_FALSE(ensemble.failed(k));
     CHECK(ensemble.time(k) == alone.scheduler().time());
-    CHECK(difference(ensemble.member(k), alone, {"p", "v", "R"}) <= 1e-12);
+    // The member's block runs the kernel of a scene alone on the device: the same bits.
+    std::printf("member %zu against the same scene alone on the device:\n", k);
+    CHECK(difference(ensemble.member(k), alone_gpu, {"p", "v", "R", "K", "x", "rho"}) == 0.0);
+    check_within_round_off(ensemble.member(k), alone, alone_ulp, {"p", "v", "R"});
   }
 }
