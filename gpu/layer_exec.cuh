@@ -7,8 +7,6 @@
 //              rotating global slots (large N).
 #include <cooperative_groups.h>
 
-#include <cstddef>
-
 #include "gpu/layer_phases.hpp"
 
 namespace bubbly::gpu {
@@ -57,74 +55,6 @@ __device__ inline MaxPair block_max_pair(double* shared, int& parity, MaxPair m)
   MaxPair r{half[0], half[32]};
   for (unsigned w = 1; w < blockDim.x / 32; ++w) raise_pair(r, {half[w], half[32 + w]});
   return r;
-}
-
-/// Bytes of shared memory that hold a layer of n particles whole: its scalars and every array.
-__host__ __device__ constexpr std::size_t staged_layer_bytes(long n) {
-  return (sizeof(LayerScalars) + 7) / 8 * 8 +
-         static_cast<std::size_t>(n) *
-             (layer_double_arrays * sizeof(double) + layer_int_arrays * sizeof(int));
-}
-
-/// Points the layer's scalars and then as many of its arrays as fit into `bytes` of `pool` (a
-/// block's shared memory), the most used first; the others stay in global memory. A block
-/// runs its layer alone (BlockExec), so the phases work on shared memory as they would on
-/// global: the same reads, writes, barriers and atomics, at a fraction of the latency (the
-/// seed's step is bound by it: a phase is a few dependent loads per particle).
-__device__ inline void stage_layer(LayerArrays& A, long n, unsigned char* pool, std::size_t bytes) {
-  std::size_t used = 0;
-  const auto take = [&](std::size_t size) -> unsigned char* {
-    if (used + size > bytes) return nullptr;
-    unsigned char* p = pool + used;
-    used += (size + 7) / 8 * 8;
-    return p;
-  };
-  if (unsigned char* p = take(sizeof(LayerScalars))) A.s = reinterpret_cast<LayerScalars*>(p);
-  // The pair sweep's and the bubbles' arrays first, the stage bookkeeping's last.
-  double* LayerArrays::*const doubles[] = {
-      &LayerArrays::x,       &LayerArrays::v,    &LayerArrays::m,        &LayerArrays::rho,
-      &LayerArrays::pr2,     &LayerArrays::c,    &LayerArrays::acc,      &LayerArrays::drho,
-      &LayerArrays::R,       &LayerArrays::Rdot, &LayerArrays::h_bubble, &LayerArrays::stage,
-      &LayerArrays::K,       &LayerArrays::p,    &LayerArrays::p_gas,    &LayerArrays::inv_rho2,
-      &LayerArrays::x0,      &LayerArrays::v0,   &LayerArrays::rho0,     &LayerArrays::Kdot,
-      &LayerArrays::K3,      &LayerArrays::t3,   &LayerArrays::rate,     &LayerArrays::near_force,
-      &LayerArrays::bubble_t};
-  int* LayerArrays::*const ints[] = {&LayerArrays::cell,         &LayerArrays::by_cell,
-                                     &LayerArrays::slot,         &LayerArrays::neighbours,
-                                     &LayerArrays::by_x,         &LayerArrays::entered,
-                                     &LayerArrays::bubble_status};
-  static_assert(sizeof(doubles) / sizeof(doubles[0]) == layer_double_arrays);
-  static_assert(sizeof(ints) / sizeof(ints[0]) == layer_int_arrays);
-  const auto bytes_n = [&](std::size_t each) { return static_cast<std::size_t>(n) * each; };
-  for (auto f : doubles)
-    if (unsigned char* p = take(bytes_n(sizeof(double)))) A.*f = reinterpret_cast<double*>(p);
-  for (auto f : ints)
-    if (unsigned char* p = take(bytes_n(sizeof(int)))) A.*f = reinterpret_cast<int*>(p);
-}
-
-/// Copies the scalars and every array whose place differs between `from` and `to` (the
-/// staged ones, either way), then a barrier.
-__device__ inline void copy_staged(const LayerArrays& from, const LayerArrays& to, long n) {
-  const auto copy = [&](auto* src, auto* dst, long count) {
-    if (src == dst) return;
-    for (long i = threadIdx.x; i < count; i += blockDim.x) dst[i] = src[i];
-  };
-  copy(reinterpret_cast<const unsigned long long*>(from.s),
-       reinterpret_cast<unsigned long long*>(to.s),
-       static_cast<long>(sizeof(LayerScalars) / sizeof(unsigned long long)));
-  copy(from.x, to.x, n), copy(from.v, to.v, n), copy(from.m, to.m, n);
-  copy(from.rho, to.rho, n), copy(from.pr2, to.pr2, n), copy(from.c, to.c, n);
-  copy(from.acc, to.acc, n), copy(from.drho, to.drho, n), copy(from.R, to.R, n);
-  copy(from.Rdot, to.Rdot, n), copy(from.h_bubble, to.h_bubble, n);
-  copy(from.stage, to.stage, n), copy(from.K, to.K, n), copy(from.p, to.p, n);
-  copy(from.p_gas, to.p_gas, n), copy(from.inv_rho2, to.inv_rho2, n), copy(from.x0, to.x0, n);
-  copy(from.v0, to.v0, n), copy(from.rho0, to.rho0, n), copy(from.Kdot, to.Kdot, n);
-  copy(from.K3, to.K3, n), copy(from.t3, to.t3, n), copy(from.rate, to.rate, n);
-  copy(from.near_force, to.near_force, n), copy(from.bubble_t, to.bubble_t, n);
-  copy(from.cell, to.cell, n), copy(from.by_cell, to.by_cell, n), copy(from.slot, to.slot, n);
-  copy(from.neighbours, to.neighbours, n), copy(from.by_x, to.by_x, n);
-  copy(from.entered, to.entered, n), copy(from.bubble_status, to.bubble_status, n);
-  __syncthreads();
 }
 
 /// What both device executors share: the bubble counters, kept per thread and added into

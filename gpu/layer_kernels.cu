@@ -4,9 +4,9 @@
 
 namespace bubbly::gpu::detail {
 
-template cudaError_t launch_run<FusedMultiplyAdd, CubicSpline<1>>(
+template void launch_run<FusedMultiplyAdd, CubicSpline<1>>(
     ode::Method, const LayerModel<CubicSpline<1>, IkwParticleSystem>*, const LayerArrays*, int,
-    long, double, double, long, StepRule);
+    double, double, long, StepRule);
 template void launch_synchronise<FusedMultiplyAdd, CubicSpline<1>>(
     const LayerModel<CubicSpline<1>, IkwParticleSystem>*, const LayerArrays*, int, bool);
 

@@ -13,12 +13,10 @@ namespace bubbly::gpu::detail {
 struct FusedMultiplyAdd {};
 struct NoFusedMultiplyAdd {};
 
-/// One block per layer, each staged in shared memory for the call; `n_max` the largest
-/// layer's particles.
 template <class Variant, class Kernel>
-cudaError_t launch_run(ode::Method method, const LayerModel<Kernel, IkwParticleSystem>* models,
-                       const LayerArrays* arrays, int layers, long n_max, double target,
-                       double t_stop, long max_steps, StepRule rule);
+void launch_run(ode::Method method, const LayerModel<Kernel, IkwParticleSystem>* models,
+                const LayerArrays* arrays, int layers, double target, double t_stop, long max_steps,
+                StepRule rule);
 template <class Variant, class Kernel>
 void launch_synchronise(const LayerModel<Kernel, IkwParticleSystem>* models,
                         const LayerArrays* arrays, int layers, bool stale);

@@ -99,9 +99,6 @@ struct LayerScalars {
   int stopped_for_events;  ///< returned early: the event buffer needs draining
 };
 
-/// The per-particle arrays of LayerArrays: doubles, ints.
-inline constexpr int layer_double_arrays = 25, layer_int_arrays = 7;
-
 /// The arrays of one layer (host or device memory), n entries each unless said.
 struct LayerArrays {
   // The store's fields.

@@ -191,15 +191,12 @@ void DeviceLayers<Kernel>::run_to(ode::Method method, double target, double t_st
                 : detail::launch_run_grid<detail::NoFusedMultiplyAdd, Kernel>(
                       method, d.d_models, d.d_arrays, n, d.slots, target, t_stop, max_steps, rule),
           "launching the layer kernel (cooperative grid)");
+  } else if (d.fma) {
+    detail::launch_run<detail::FusedMultiplyAdd, Kernel>(method, d.d_models, d.d_arrays, layers,
+                                                         target, t_stop, max_steps, rule);
   } else {
-    long n_max = 0;
-    for (const Model& m : d.models) n_max = std::max(n_max, m.n);
-    check(d.fma
-              ? detail::launch_run<detail::FusedMultiplyAdd, Kernel>(
-                    method, d.d_models, d.d_arrays, layers, n_max, target, t_stop, max_steps, rule)
-              : detail::launch_run<detail::NoFusedMultiplyAdd, Kernel>(
-                    method, d.d_models, d.d_arrays, layers, n_max, target, t_stop, max_steps, rule),
-          "launching the layer kernel");
+    detail::launch_run<detail::NoFusedMultiplyAdd, Kernel>(method, d.d_models, d.d_arrays, layers,
+                                                           target, t_stop, max_steps, rule);
   }
   check(cudaGetLastError(), "launching the layer kernel");
   check(cudaEventRecord(d.stop), "cudaEventRecord");
