@@ -84,7 +84,11 @@ TEST_CASE("resident layer: stages 1 -> 2 -> 3 -> 2 -> 3 at L/100 to 0.7 ms, the 
   // At L/100 the outermost particle flies off alone at 0.21 ms and is caught again at
   // 0.26 ms; the one at the wall loses its last neighbour at 0.69 ms. That is the run with
   // the steps the hydrodynamics alone bounds: at this spacing the bubbles' bound of the step
-  // (bubble.ring_phase, tested below) binds and the stage changes come elsewhere.
+  // (bubble.ring_phase, tested below) binds and the stage changes come elsewhere. Without the
+  // bound the predictor-corrector gains 0.23 of the energy's scale here, and the lone stage
+  // comes from that gain: runs that keep their energy (cfl 0.1, or Verlet) have no stage 3 at
+  // L/100. The run is kept because it takes every stage change the phases record, 3 -> 2
+  // included, and a comparison to the bit does not care whether the physics is converged.
   Pair p(seed(5e-4, 7e-4, {"dt_out=1e-6", "bubble.ring_phase=0"}));
   // Watched, so that the fields are synchronised at every output time as for the output
   // files, and the sums are recorded there.
