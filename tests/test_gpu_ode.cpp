@@ -16,6 +16,7 @@
 
 #include "gpu/device.hpp"
 #include "gpu/ode_batch.hpp"
+#include "physics/gas_laws.hpp"
 #include "physics/ikw_particle.hpp"
 #include "solvers/batch.hpp"
 
@@ -433,4 +434,90 @@ TEST_CASE("gpu: a Henry-law batch agrees with the CPU batch, and conserves each 
       CHECK(dc <= bound(uc));
     }
   }
+}
+
+TEST_CASE("gpu: every registered composition of gas laws integrates on the device as on the CPU",
+          "[gpu][ode][gas_laws]") {
+  require_device();
+  gpu::GpuBubbleBatch batch;
+  // Each line of physics/gas_laws.hpp's list, so that a law added there is checked on the
+  // device without a test of its own: 256 densities about rho1 over 2 us, each integrator with
+  // fixed steps and (dopri5, rosenbrock) adaptive ones, against the CPU batch. The yardstick is
+  // the CPU's own spread: the same batch at densities one ulp up.
+  GasLawParameters laws{};
+  std::get<HenryDiffusion::Params>(laws).D = 1e-6;  // so that gas moves within the 2 us
+  const std::vector<double> rho = densities(256), rho_u = one_ulp_up(rho);
+  const long n = static_cast<long>(rho.size());
+  const double t1 = 2e-6;
+  int compositions = 0;
+  const auto check_one = [&]<class S>() {
+    ++compositions;
+    const S sys = S::make(params, laws, rho1);
+    const BubbleMedium medium{sys};
+    std::string name;
+    for (const auto& l : SystemLaws<S>::names()) name += (name.empty() ? "" : " + ") + l;
+    if (name.empty()) name = "(none)";
+    double scale[S::size], atol[S::size];
+    sys.scales(scale);
+    ode::Tolerances<S::size> tol;
+    tol.rtol = 1e-8;
+    for (int k = 0; k < S::size; ++k) tol.atol[k] = atol[k] = 1e-8 * scale[k];
+    const auto start = [&]() {
+      std::vector<double> y(static_cast<size_t>(S::size * n));
+      double y0[S::size];
+      sys.initial_state(params.R0, 0.0, y0);
+      for (int k = 0; k < S::size; ++k)
+        std::fill(y.begin() + k * n, y.begin() + (k + 1) * n, y0[k]);
+      return y;
+    };
+    const auto on_cpu_at = [&](Method m, const std::vector<double>& r, const ode::StepControl& c,
+                               std::vector<double>& y) {
+      std::vector<double> h(r.size(), 0.0);
+      return ode::integrate_batch(
+          m, [&](long i) { return sys.at_density(r[static_cast<size_t>(i)]); }, n, 0.0, t1,
+          {y.data(), 0, h.data(), nullptr}, tol, c, 2);
+    };
+    // max over the systems of |a - b| / max |b|, per component.
+    const auto component_difference = [&](const std::vector<double>& a,
+                                          const std::vector<double>& b, int k) {
+      double d = 0.0, s = 0.0;
+      for (long i = 0; i < n; ++i) {
+        const auto j = static_cast<size_t>(k * n + i);
+        d = std::max(d, std::fabs(a[j] - b[j]));
+        s = std::max(s, std::fabs(b[j]));
+      }
+      return s > 0.0 ? d / s : d;
+    };
+    for (const bool fixed : {true, false}) {
+      ode::StepControl ctl;
+      if (fixed) ctl.fixed_step = t1 / 1000;
+      for (Method m : {Method::dopri5, Method::rosenbrock, Method::rk4}) {
+        if (!fixed && m == Method::rk4) continue;
+        INFO(name << ", " << ode::method_name(m) << (fixed ? ", fixed steps" : ", adaptive"));
+        std::vector<double> y_c = start(), y_u = start(), y_g = start(), h_g(rho.size(), 0.0);
+        REQUIRE(on_cpu_at(m, rho, ctl, y_c).ok());
+        REQUIRE(on_cpu_at(m, rho_u, ctl, y_u).ok());
+        REQUIRE(batch
+                    .integrate(m, medium, rho.data(), n, 0.0, t1,
+                               {y_g.data(), 0, h_g.data(), nullptr}, tol.rtol, atol, ctl)
+                    .ok());
+        std::printf("%s, %s%s: GPU - CPU (CPU at one ulp up) per component:", name.c_str(),
+                    std::string(ode::method_name(m)).c_str(), fixed ? ", fixed steps" : "");
+        for (int k = 0; k < S::size; ++k) {
+          const double d = component_difference(y_g, y_c, k),
+                       spread = component_difference(y_u, y_c, k);
+          std::printf(" %.3g (%.3g)", d, spread);
+          INFO("component " << k << ": " << d << ", the CPU's spread " << spread);
+          // Fixed steps: round-off, so within 1e-12 or ten times the CPU's own spread.
+          // Adaptive: a tipped step decision costs at most the global error at rtol 1e-8.
+          CHECK(d <= std::max(fixed ? 1e-12 : 1e-6, 10.0 * spread));
+        }
+        std::printf("\n");
+      }
+    }
+  };
+  [&]<class... Systems>(SystemList<Systems...>) {
+    (check_one.template operator()<Systems>(), ...);
+  }(RegisteredSystems{});
+  CHECK(compositions == static_cast<int>(registered_compositions().size()));
 }
