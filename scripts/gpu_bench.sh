@@ -8,8 +8,9 @@
 #   ode_gpu.json            the bubble batch, 1e3 ... 1e7 systems (dopri5, rosenbrock at 1e-6)
 #   layer_gpu.json          the coupled step resident on the device, N = 1e3 ... 1e7, with the
 #                           copy bandwidth and the memory floor; the ensemble of 1000 layers
-#   seed_{cuda,cpu2,cpuall}.json  the seed scene to SEED_T_END (default 0.2 ms) on the GPU, on
-#                           2 CPU cores (taskset -c 0,1), on all cores
+#   seed_{cuda,cuda_lie,cpu2,cpuall}.json  the seed scene to SEED_T_END (default 0.2 ms) on
+#                           the GPU (Strang and Lie splitting), on 2 CPU cores (taskset -c 0,1),
+#                           on all cores
 #   ode_cpu1.json           CVODE and dopri5 on one CPU core at 1e-6 in R (the 1000x target)
 #   study.csv               cases/studies/seed_tradeoff_gpu.toml: the recommended points on the GPU
 #   seed_cuda_10ms.json     the seed scene to 10 ms on the GPU, with what time is left
@@ -54,6 +55,11 @@ part() {  # seconds, name, command...
     "$bin/test_gpu_ode" "gpu: fixed steps agree with the CPU batch to round-off"
   part 120 "memcheck test_gpu_sph" "$sanitizer" --tool memcheck --error-exitcode 9 \
     "$bin/test_gpu_sph" "gpu sph: backend = cuda runs the resident layer"
+  # Verlet, the cooperative grid, the ensemble (Catch's filter splits at commas: wildcards).
+  for t in "*Verlet steps*" "*cooperative grid*" "*ensemble of layers*"; do
+    part 60 "memcheck test_gpu_sph $t" "$sanitizer" --tool memcheck --error-exitcode 9 \
+      "$bin/test_gpu_sph" "$t"
+  done
 } 2>&1 | tee "$out/tests.txt"
 
 part 100 "bench ode" "$bin/bubbly" bench ode \
@@ -78,6 +84,8 @@ seed() {  # name, seconds, launcher ("" or a taskset prefix), then extra --set a
   echo "seed $name: $(grep -E '"(status|steps|wall_seconds)"' "$out/seed_$name.json" | tr -d '\n ')"
 }
 seed cuda 60 "" --set backend=cuda
+# One bubble step per step instead of two half steps: the seed's GPU step is bound by them.
+seed cuda_lie 60 "" --set backend=cuda --set sph.splitting=lie
 seed cpu2 120 "taskset -c 0,1" --set threads=2
 seed cpuall 90 "" --set "threads=$(nproc)"
 # The points of docs/speed-accuracy.md's recommendations on the GPU (its missing column).
