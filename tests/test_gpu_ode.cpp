@@ -54,6 +54,17 @@ std::vector<double> one_ulp_up(std::vector<double> rho) {
   return rho;
 }
 
+/// n systems of a gas-law composition, each at its initial state with the bubble at rest
+/// at R0, component-major (stride n).
+template <class S>
+std::vector<double> at_rest(const S& sys, long n) {
+  std::vector<double> y(static_cast<size_t>(S::size * n));
+  double y0[S::size];
+  sys.initial_state(params.R0, 0.0, y0);
+  for (int k = 0; k < S::size; ++k) std::fill(y.begin() + k * n, y.begin() + (k + 1) * n, y0[k]);
+  return y;
+}
+
 /// Every bubble at rest at R0: y = (R0 ..., 0 ...), stride n.
 std::vector<double> at_rest(long n) {
   std::vector<double> y(static_cast<size_t>(2 * n), 0.0);
@@ -369,14 +380,7 @@ TEST_CASE("gpu: a Henry-law batch agrees with the CPU batch, and conserves each 
   ode::Tolerances<Henry::size> tol;
   tol.rtol = 1e-8;
   for (int k = 0; k < Henry::size; ++k) tol.atol[k] = atol[k];
-  auto start = [&]() {
-    std::vector<double> y(static_cast<size_t>(Henry::size * n));
-    double y0[Henry::size];
-    sys.initial_state(params.R0, 0.0, y0);
-    for (int k = 0; k < Henry::size; ++k)
-      std::fill(y.begin() + k * n, y.begin() + (k + 1) * n, y0[k]);
-    return y;
-  };
+  auto start = [&]() { return at_rest(sys, n); };
   const double M_l = sys.laws.head.liquid_mass();
   for (const bool fixed : {true, false}) {
     ode::StepControl ctl;
@@ -462,14 +466,7 @@ TEST_CASE("gpu: every registered composition of gas laws integrates on the devic
     ode::Tolerances<S::size> tol;
     tol.rtol = 1e-8;
     for (int k = 0; k < S::size; ++k) tol.atol[k] = atol[k] = 1e-8 * scale[k];
-    const auto start = [&]() {
-      std::vector<double> y(static_cast<size_t>(S::size * n));
-      double y0[S::size];
-      sys.initial_state(params.R0, 0.0, y0);
-      for (int k = 0; k < S::size; ++k)
-        std::fill(y.begin() + k * n, y.begin() + (k + 1) * n, y0[k]);
-      return y;
-    };
+    const auto start = [&]() { return at_rest(sys, n); };
     const auto on_cpu_at = [&](Method m, const std::vector<double>& r, const ode::StepControl& c,
                                std::vector<double>& y) {
       std::vector<double> h(r.size(), 0.0);

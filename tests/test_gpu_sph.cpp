@@ -78,40 +78,10 @@ void check_within_round_off(ParticleSimulation& gpu, ParticleSimulation& cpu,
   }
 }
 
-}  // namespace
-
-TEST_CASE("gpu sph: the seed scene's first 1000 steps with fixed bubble steps match the CPU",
-          "[gpu][sph]") {
-  require_device();
-  // rk4 with a fixed step: no step decision can tip, so the difference is round-off (the
-  // device's transcendental functions) carried over 1000 steps.
-  const std::vector<std::string> rk4{"integrator.integrator=\"rk4\"",
-                                     "integrator.fixed_step=2e-10"};
-  const Scene scene = seed(5e-5, 1e-2, rk4);
-  auto ulp = rk4;
-  ulp.push_back(one_ulp_up());
-  ParticleSimulation cpu(scene), gpu(scene), cpu_ulp(seed(5e-5, 1e-2, ulp));
-  gpu.use_device_layer(false);
-  cpu.run_quiet(1000);
-  gpu.run_quiet(1000);
-  cpu_ulp.run_quiet(1000);
-  REQUIRE(gpu.scheduler().steps() == 1000);
-  std::printf("rk4, 1000 steps to t = %.4g s (CPU %.4g s):\n", gpu.scheduler().time(),
-              cpu.scheduler().time());
-  // The issue's criterion (p, v, R to 1e-12), then every field against the CPU's own spread:
-  // R' is the most sensitive (on the CPU an ulp of the initial pressure moves it by 1.6e-11
-  // of its largest value over these 1000 steps, docs/performance.md).
-  CHECK(difference(gpu, cpu, {"p", "v", "R"}) <= 1e-12);
-  check_within_round_off(gpu, cpu, cpu_ulp, {"p", "v", "R", "x", "rho", "Rdot"});
-}
-
-TEST_CASE("gpu sph: Verlet steps, 1000 of them with fixed bubble steps, match the CPU",
-          "[gpu][sph]") {
-  require_device();
-  // Two sweeps a step, each after a barrier of its own: the check that no phase reads a rate
-  // the other sweep is writing.
-  std::vector<std::string> keys{"integrator.integrator=\"rk4\"", "integrator.fixed_step=2e-10",
-                                "sph.time_integrator=\"verlet\"", "sph.cfl=1"};
+/// The seed scene's first 1000 steps with `keys` on the device and on the CPU (and on the
+/// CPU one ulp of the initial pressure away): the issue's criterion, p, v and R within
+/// 1e-12, then every field within the CPU's own spread.
+void check_first_1000_steps(const char* what, std::vector<std::string> keys) {
   const Scene scene = seed(5e-5, 1e-2, keys);
   keys.push_back(one_ulp_up());
   ParticleSimulation cpu(scene), gpu(scene), cpu_ulp(seed(5e-5, 1e-2, keys));
@@ -120,9 +90,32 @@ TEST_CASE("gpu sph: Verlet steps, 1000 of them with fixed bubble steps, match th
   gpu.run_quiet(1000);
   cpu_ulp.run_quiet(1000);
   REQUIRE(gpu.scheduler().steps() == 1000);
-  std::printf("Verlet, rk4, 1000 steps to t = %.4g s:\n", gpu.scheduler().time());
+  std::printf("%s, 1000 steps to t = %.4g s (CPU %.4g s):\n", what, gpu.scheduler().time(),
+              cpu.scheduler().time());
   CHECK(difference(gpu, cpu, {"p", "v", "R"}) <= 1e-12);
   check_within_round_off(gpu, cpu, cpu_ulp, {"p", "v", "R", "x", "rho", "Rdot"});
+}
+
+}  // namespace
+
+TEST_CASE("gpu sph: the seed scene's first 1000 steps with fixed bubble steps match the CPU",
+          "[gpu][sph]") {
+  require_device();
+  // rk4 with a fixed step: no step decision can tip, so the difference is round-off (the
+  // device's transcendental functions) carried over 1000 steps. R' is the most sensitive
+  // field: on the CPU an ulp of the initial pressure moves it by 1.8e-11 of its largest value
+  // over these 1000 steps (docs/performance.md).
+  check_first_1000_steps("rk4", {"integrator.integrator=\"rk4\"", "integrator.fixed_step=2e-10"});
+}
+
+TEST_CASE("gpu sph: Verlet steps, 1000 of them with fixed bubble steps, match the CPU",
+          "[gpu][sph]") {
+  require_device();
+  // Two sweeps a step, each after a barrier of its own: the check that no phase reads a rate
+  // the other sweep is writing.
+  check_first_1000_steps("Verlet, rk4",
+                         {"integrator.integrator=\"rk4\"", "integrator.fixed_step=2e-10",
+                          "sph.time_integrator=\"verlet\"", "sph.cfl=1"});
 }
 
 TEST_CASE("gpu sph: a layer on a cooperative grid (more than 8192 particles) matches the CPU",
