@@ -48,9 +48,8 @@ struct LayerModel {
   bool hyperbolic = false, continuity_rate = false;
   ode::Tolerances<Medium::size> tol{};
   ode::StepControl ctl{};
-  bool strang = true;  ///< sph.splitting: bubbles dt/2, hydrodynamics dt, bubbles dt/2; or Lie
-  bool verlet =
-      false;  ///< sph.time_integrator: Verlet (drift-kick-drift), else predictor-corrector
+  bool strang = true;   ///< sph.splitting: bubbles dt/2, hydrodynamics dt, bubbles dt/2; or Lie
+  bool verlet = false;  ///< sph.time_integrator: Verlet, else the predictor-corrector
   /// bubble.ring_phase where the bubbles bound the step (K0 > 0), else 0: no bound.
   double ring_phase = 0.0;
 };
