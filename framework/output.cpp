@@ -159,6 +159,9 @@ void RunOutput::resume_from(const CheckpointReader& in) {
     if (!fs::exists(dir / "snapshots" / (snapshot_name(k) + ".h5")))
       in.fail("snapshot_times", fmt::format("snapshot {} is missing from {}", snapshot_name(k),
                                             (dir / "snapshots").string()));
+  // The index first, linking only those: the old one may link the later snapshots, and a kill
+  // between their removal and a new index would leave it pointing at files that are gone.
+  write_master();
   for (const auto& e : fs::directory_iterator(dir / "snapshots")) {
     const std::string name = e.path().filename().string();
     const bool ours =
@@ -172,7 +175,6 @@ void RunOutput::resume_from(const CheckpointReader& in) {
     if (e.path().extension() == ".tmp") fs::remove(e.path());
   fs::remove(dir / "summary.json");
   write_file_atomically((dir / "scene.toml").string(), scene_.resolved_text());
-  write_master();
 }
 
 void RunOutput::step_done(const SchedulerState& state) {
