@@ -65,6 +65,18 @@ std::vector<double> at_rest(const S& sys, long n) {
   return y;
 }
 
+/// The CPU batch of the systems sys.at_density(rho[i]) over [0, t1] from the states in y
+/// (component-major), each estimating its first step.
+template <class S>
+ode::BatchResult on_cpu_batch(Method m, const S& sys, const std::vector<double>& rho, double t1,
+                              const ode::Tolerances<S::size>& tol, const ode::StepControl& ctl,
+                              std::vector<double>& y) {
+  std::vector<double> h(rho.size(), 0.0);
+  return ode::integrate_batch(
+      m, [&](long i) { return sys.at_density(rho[static_cast<size_t>(i)]); },
+      static_cast<long>(rho.size()), 0.0, t1, {y.data(), 0, h.data(), nullptr}, tol, ctl, 2);
+}
+
 /// Every bubble at rest at R0: y = (R0 ..., 0 ...), stride n.
 std::vector<double> at_rest(long n) {
   std::vector<double> y(static_cast<size_t>(2 * n), 0.0);
@@ -381,6 +393,7 @@ TEST_CASE("gpu: a Henry-law batch agrees with the CPU batch, and conserves each 
   tol.rtol = 1e-8;
   for (int k = 0; k < Henry::size; ++k) tol.atol[k] = atol[k];
   auto start = [&]() { return at_rest(sys, n); };
+  const std::vector<double> rho_u = one_ulp_up(rho);
   const double M_l = sys.laws.head.liquid_mass();
   for (const bool fixed : {true, false}) {
     ode::StepControl ctl;
@@ -388,16 +401,9 @@ TEST_CASE("gpu: a Henry-law batch agrees with the CPU batch, and conserves each 
     for (Method m : {Method::dopri5, Method::rosenbrock, Method::rk4}) {
       if (!fixed && m == Method::rk4) continue;
       INFO(ode::method_name(m) << (fixed ? ", fixed steps" : ", adaptive"));
-      std::vector<double> y_c = start(), y_g = start(), y_u = start(), h_c(rho.size(), 0.0),
-                          h_g = h_c, h_u = h_c;
-      const ode::BatchResult rc = ode::integrate_batch(
-          m, [&](long i) { return sys.at_density(rho[static_cast<size_t>(i)]); }, n, 0.0, t1,
-          {y_c.data(), 0, h_c.data(), nullptr}, tol, ctl, 2);
-      const std::vector<double> rho_u = one_ulp_up(rho);
-      const ode::BatchResult ru = ode::integrate_batch(
-          m, [&](long i) { return sys.at_density(rho_u[static_cast<size_t>(i)]); }, n, 0.0, t1,
-          {y_u.data(), 0, h_u.data(), nullptr}, tol, ctl, 2);
-      REQUIRE(ru.ok());
+      std::vector<double> y_c = start(), y_g = start(), y_u = start(), h_g(rho.size(), 0.0);
+      const ode::BatchResult rc = on_cpu_batch(m, sys, rho, t1, tol, ctl, y_c);
+      REQUIRE(on_cpu_batch(m, sys, rho_u, t1, tol, ctl, y_u).ok());
       const ode::BatchResult rg =
           batch.integrate(m, medium_h, rho.data(), n, 0.0, t1, {y_g.data(), 0, h_g.data(), nullptr},
                           tol.rtol, atol, ctl);
@@ -467,13 +473,6 @@ TEST_CASE("gpu: every registered composition of gas laws integrates on the devic
     tol.rtol = 1e-8;
     for (int k = 0; k < S::size; ++k) tol.atol[k] = atol[k] = 1e-8 * scale[k];
     const auto start = [&]() { return at_rest(sys, n); };
-    const auto on_cpu_at = [&](Method m, const std::vector<double>& r, const ode::StepControl& c,
-                               std::vector<double>& y) {
-      std::vector<double> h(r.size(), 0.0);
-      return ode::integrate_batch(
-          m, [&](long i) { return sys.at_density(r[static_cast<size_t>(i)]); }, n, 0.0, t1,
-          {y.data(), 0, h.data(), nullptr}, tol, c, 2);
-    };
     // max over the systems of |a - b| / max |b|, per component.
     const auto component_difference = [&](const std::vector<double>& a,
                                           const std::vector<double>& b, int k) {
@@ -492,8 +491,8 @@ TEST_CASE("gpu: every registered composition of gas laws integrates on the devic
         if (!fixed && m == Method::rk4) continue;
         INFO(name << ", " << ode::method_name(m) << (fixed ? ", fixed steps" : ", adaptive"));
         std::vector<double> y_c = start(), y_u = start(), y_g = start(), h_g(rho.size(), 0.0);
-        REQUIRE(on_cpu_at(m, rho, ctl, y_c).ok());
-        REQUIRE(on_cpu_at(m, rho_u, ctl, y_u).ok());
+        REQUIRE(on_cpu_batch(m, sys, rho, t1, tol, ctl, y_c).ok());
+        REQUIRE(on_cpu_batch(m, sys, rho_u, t1, tol, ctl, y_u).ok());
         REQUIRE(batch
                     .integrate(m, medium, rho.data(), n, 0.0, t1,
                                {y_g.data(), 0, h_g.data(), nullptr}, tol.rtol, atol, ctl)

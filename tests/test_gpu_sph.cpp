@@ -225,19 +225,22 @@ TEST_CASE("gpu sph: backend = cuda runs the resident layer", "[gpu][sph]") {
 TEST_CASE("gpu sph: an ensemble of layers in one launch, each as on the CPU alone",
           "[gpu][sph][ensemble]") {
   require_device();
+  // Member k starts at 100 + 10 k atmospheres; `pressure_key` is its sph.p_initial line.
+  const auto member = [](const std::string& pressure_key) {
+    return seed(5e-4, 5e-5,
+                {pressure_key, "integrator.integrator=\"rk4\"", "integrator.fixed_step=2e-9"});
+  };
+  const auto p_initial = [](std::size_t k) {
+    return 101325.0 * (100 + 10 * static_cast<double>(k));
+  };
   std::vector<Scene> scenes;
-  for (int k = 0; k < 8; ++k)
-    scenes.push_back(seed(5e-4, 5e-5,
-                          {fmt::format("sph.p_initial={:.17g}", 101325.0 * (100 + 10 * k)),
-                           "integrator.integrator=\"rk4\"", "integrator.fixed_step=2e-9"}));
+  for (std::size_t k = 0; k < 8; ++k)
+    scenes.push_back(member(fmt::format("sph.p_initial={:.17g}", p_initial(k))));
   LayerEnsemble ensemble(scenes, ResidentLayer::Where::device, false);
   ensemble.run();
   for (std::size_t k = 0; k < scenes.size(); ++k) {
-    const double p_initial = 101325.0 * (100 + 10 * static_cast<double>(k));
     ParticleSimulation alone(scenes[k]), alone_gpu(scenes[k]),
-        alone_ulp(seed(5e-4, 5e-5,
-                       {one_ulp_up(p_initial), "integrator.integrator=\"rk4\"",
-                        "integrator.fixed_step=2e-9"}));
+        alone_ulp(member(one_ulp_up(p_initial(k))));
     alone_gpu.use_device_layer(false);
     alone.run_quiet();
     alone_gpu.run_quiet();

@@ -97,7 +97,8 @@ TEST_CASE("docs/scene-keys.md is generated from the declarations", "[scene][docs
 TEST_CASE("a Courant number past the predictor-corrector's measured limit is warned of",
           "[scene]") {
   // The limit is a measurement (docs/stability.md, "The hydrodynamic step"), not a closed form:
-  // this checks that a user choosing such a step hears of it, and that Verlet is not named.
+  // this checks that a user choosing such a step hears of it, and that a Verlet scene at the
+  // same step is not warned of.
   const Registry registry = builtin_registry();
   const auto warnings = [&](const std::vector<std::string>& overrides) {
     std::FILE* f = std::tmpfile();
