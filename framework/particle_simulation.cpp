@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <stdexcept>
 #include <string>
 
 #include "framework/output.hpp"
@@ -99,9 +100,13 @@ void ParticleSimulation::make_resident(ResidentLayer::Where where, bool fused_mu
   check_resident_layer_scene(scene_);
   auto& three = static_cast<ThreeStageClosure&>(*closure_);
   auto& gas = static_cast<GasPhaseOperator&>(*before_.front());
-  resident_ = std::make_unique<ResidentLayer>(where, store_, *sph_, three, gas, settings_,
-                                              scene_.string("sph.splitting") == "strang",
-                                              fused_multiply_add, own_device);
+  try {
+    resident_ = std::make_unique<ResidentLayer>(
+        where, store_, *sph_, three, gas, settings_, scene_.string("sph.splitting") == "strang",
+        fused_multiply_add, own_device, scene_.string("cuda_layout"));
+  } catch (const std::invalid_argument& e) {
+    scene_.fail("cuda_layout", e.what());  // a layout this layer cannot take
+  }
   scheduler_.set_stepper(resident_.get());
 }
 
@@ -141,6 +146,7 @@ Sums ParticleSimulation::sums() const {
 Sums ParticleSimulation::counters() const {
   Sums s;
   for (const Module* m : modules()) m->counters(s);
+  if (resident_) resident_->counters(s);
   return s;
 }
 

@@ -36,6 +36,14 @@ ModuleKeys run_keys() {
                               "GPU, the particles resident there between output times (builds "
                               "with CUDA only; gpu/README.md lists what it supports)")
                   .fallback(std::string("cpu")));
+  k.push_back(
+      KeySpec::string("", "cuda_layout", {"auto", "block", "cluster", "grid"},
+                      "with backend = \"cuda\", how the layer is laid out on the GPU: one thread "
+                      "block (one SM); a thread-block cluster of up to 16 SMs with the hardware's "
+                      "barrier between phases (at most 8192 particles); a cooperative grid over "
+                      "every SM; auto: block below 256 particles, cluster up to 8192, grid above "
+                      "(the same answers in each; gpu/README.md)")
+          .fallback(std::string("auto")));
   k.push_back(KeySpec::integer("", "threads", "CPU threads (OpenMP)").at_least(1).fallback(1L));
   return m;
 }

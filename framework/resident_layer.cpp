@@ -52,6 +52,7 @@ struct ResidentLayer::Engine {
                       Clock& clock) = 0;
   virtual void synchronise() = 0;
   double seconds = 0.0;
+  unsigned blocks = 0, threads = 0;  ///< the device's launch (0: on the host, or an ensemble)
 };
 
 namespace {
@@ -65,6 +66,8 @@ struct NoDevice {
   void download(int, gpu::LayerArrays&, bool, std::vector<gpu::StageEvent>&) {}
   void synchronise(bool) {}
   double last_run_seconds() const { return 0.0; }
+  unsigned launch_blocks() const { return 0; }
+  unsigned launch_threads() const { return 0; }
 };
 template <class Kernel>
 using DeviceFor = std::conditional_t<std::is_same_v<Kernel, CubicSpline<1>>,
@@ -78,7 +81,7 @@ class EngineFor final : public ResidentLayer::Engine {
 
   EngineFor(ResidentLayer::Where where, ParticleStore& store, SphOperator& sph,
             ThreeStageClosure& closure, GasPhaseOperator& gas, const SphSettings& ss, bool strang,
-            bool fma, bool own_device = true)
+            bool fma, bool own_device = true, const std::string& layout = "auto")
       : where_(where), store_(store), sph_(sph), gas_(gas) {
     const GasPhaseSettings& gs = gas.settings();
     method_ = gs.method;
@@ -112,7 +115,8 @@ class EngineFor final : public ResidentLayer::Engine {
         if constexpr (std::is_same_v<DeviceFor<Kernel>, NoDevice>)
           throw std::runtime_error("the device layer is built for the cubic spline only");
         else
-          device_ = std::make_unique<DeviceFor<Kernel>>(std::vector<Model>{m}, 0, fma);
+          device_ = std::make_unique<DeviceFor<Kernel>>(std::vector<Model>{m}, 0, fma,
+                                                        gpu::layer_layout_named(layout));
       } catch (const std::runtime_error& e) {
         throw std::runtime_error(std::string("backend = \"cuda\": ") + e.what());
       }
@@ -120,6 +124,7 @@ class EngineFor final : public ResidentLayer::Engine {
 #else
     (void)fma;
     (void)own_device;
+    (void)layout;
     if (where_ == ResidentLayer::Where::device)
       throw std::runtime_error("backend = \"cuda\": this build has no CUDA backend");
 #endif
@@ -140,6 +145,8 @@ class EngineFor final : public ResidentLayer::Engine {
         device_->upload_scalars(0, scalars_);
         device_->run_to(method_, target, t_stop, max_steps, rule);
         seconds += device_->last_run_seconds();
+        blocks = device_->launch_blocks();
+        threads = device_->launch_threads();
         device_->download(0, host_, false, events_);
 #endif
       }
@@ -375,13 +382,13 @@ class EngineFor final : public ResidentLayer::Engine {
 ResidentLayer::ResidentLayer(Where where, ParticleStore& store, SphOperator& sph,
                              ThreeStageClosure& closure, GasPhaseOperator& gas,
                              const SphSettings& s, bool strang, bool fused_multiply_add,
-                             bool own_device) {
+                             bool own_device, const std::string& cuda_layout) {
   if (s.kernel == "wendland_c2")
-    engine_ = std::make_unique<EngineFor<WendlandC2<1>>>(where, store, sph, closure, gas, s, strang,
-                                                         fused_multiply_add, own_device);
+    engine_ = std::make_unique<EngineFor<WendlandC2<1>>>(
+        where, store, sph, closure, gas, s, strang, fused_multiply_add, own_device, cuda_layout);
   else
-    engine_ = std::make_unique<EngineFor<CubicSpline<1>>>(where, store, sph, closure, gas, s,
-                                                          strang, fused_multiply_add, own_device);
+    engine_ = std::make_unique<EngineFor<CubicSpline<1>>>(
+        where, store, sph, closure, gas, s, strang, fused_multiply_add, own_device, cuda_layout);
 }
 
 ResidentLayer::~ResidentLayer() = default;
@@ -394,6 +401,12 @@ void ResidentLayer::run_to(double target, double t_stop, long max_steps, const S
 void ResidentLayer::synchronise() { engine_->synchronise(); }
 
 double ResidentLayer::run_seconds() const { return engine_->seconds; }
+
+void ResidentLayer::counters(Sums& out) const {
+  if (engine_->blocks == 0) return;
+  out.emplace_back("gpu_blocks", static_cast<double>(engine_->blocks));
+  out.emplace_back("gpu_threads_per_block", static_cast<double>(engine_->threads));
+}
 
 // --- LayerEnsemble ------------------------------------------------------------------------
 
@@ -479,6 +492,12 @@ LayerEnsemble::LayerEnsemble(const std::vector<Scene>& scenes, ResidentLayer::Wh
         scene.reals("times") != first.reals("times") ||
         series_interval(scene) != series_interval(first))
       scene.fail("t_end", "the members of an ensemble share t_end, times and dt_out");
+    const std::string layout = scene.string("cuda_layout");
+    if (layout != "auto" && layout != "block")
+      scene.fail("cuda_layout",
+                 fmt::format("cuda_layout = \"{}\" is for a single scene; an ensemble runs "
+                             "one block per member (use \"auto\" or \"block\")",
+                             layout));
     members_.push_back(std::make_unique<ParticleSimulation>(scene, false));
     ParticleSimulation& m = *members_.back();
     if (where == ResidentLayer::Where::host) {

@@ -31,15 +31,20 @@ class ResidentLayer final : public Stepper {
   /// the device kernels built with -fmad=false (tests; ignored on the host). Throws
   /// std::runtime_error without a device (Where::device).
   /// `own_device` false: a member of a LayerEnsemble, whose device holds its arrays.
+  /// `cuda_layout`: the scene's key of that name (gpu::LayerLayout).
   ResidentLayer(Where where, ParticleStore& store, SphOperator& sph, ThreeStageClosure& closure,
                 GasPhaseOperator& gas, const SphSettings& sph_settings, bool strang,
-                bool fused_multiply_add = true, bool own_device = true);
+                bool fused_multiply_add = true, bool own_device = true,
+                const std::string& cuda_layout = "auto");
   ~ResidentLayer() override;
   void run_to(double target, double t_stop, long max_steps, const StepRule& rule,
               Clock& clock) override;
   void synchronise() override;
   /// Device (or host) seconds spent in run_to so far.
   double run_seconds() const;
+  /// The device's blocks and threads per block of the last launch ("gpu_blocks",
+  /// "gpu_threads_per_block"; nothing on the host or in an ensemble).
+  void counters(Sums& out) const;
 
   struct Engine;  // per kernel type (framework/resident_layer.cpp)
 

@@ -2,6 +2,10 @@
 // The device executors of gpu/layer_phases.hpp. Device code, for .cu files.
 //   BlockExec  one thread block runs one layer, the phases separated by __syncthreads(), the
 //              reductions in shared memory (a scene of ~1e3 particles; an ensemble);
+//   ClusterExec a thread-block cluster (sm_90: up to 16 blocks, each on its own SM) runs one
+//              layer, the phases separated by the cluster's hardware barrier, the reductions
+//              through distributed shared memory (a single scene of ~1e3 particles: its
+//              arithmetic spread over up to 16 SMs rather than 1);
 //   GridExec   a cooperative grid runs one layer, the phases separated by grid-wide syncs, the
 //              reductions through the block's shared memory and one atomic per block into
 //              rotating global slots (large N).
@@ -113,6 +117,106 @@ struct BlockExec : DeviceCounters {
   __device__ void flush(unsigned long long* totals) {
     add_counts(totals);
     __syncthreads();
+  }
+};
+
+/// Warps a cluster reduction takes: 16 blocks of 512 threads.
+inline constexpr int cluster_max_warps = 256;
+/// Doubles of shared memory a cluster reduction needs: two halves of 2 x cluster_max_warps.
+inline constexpr int cluster_reduction_doubles = 4 * cluster_max_warps;
+
+/// One cluster is the whole grid (blocks of a multiple of 32 threads, at most 512); the kernel
+/// syncs the cluster before its first phase (no block writes into the shared memory of one
+/// not yet running) and after its last (none leaves while another may still write into its).
+struct ClusterExec : DeviceCounters {
+  double* shared;  ///< cluster_reduction_doubles of shared memory
+  int parity = 0;  ///< the half of `shared` of the next reduction, as in block_max
+
+  __device__ explicit ClusterExec(double* s) : shared(s) {}
+
+  /// The cluster's barrier, with release and acquire at cluster scope: what a thread wrote
+  /// before it, in global or shared memory, is seen by every thread of the cluster after it.
+  __device__ static void sync() { cooperative_groups::this_cluster().sync(); }
+  __device__ static long first() {
+    return blockIdx.x * static_cast<long>(blockDim.x) + threadIdx.x;
+  }
+  __device__ static long stride() { return static_cast<long>(gridDim.x) * blockDim.x; }
+  __device__ static bool is_lead() { return blockIdx.x == 0 && threadIdx.x == 0; }
+
+  /// The largest of each of K values over every thread of the cluster, for one barrier: each
+  /// warp's maxima (shuffles) are written into every block's shared memory, lane r writing
+  /// block r's copy; after the barrier each warp reduces the local copy (a lane per 32
+  /// entries, then shuffles). Exact in any order, as a maximum is. The halves alternate as in
+  /// block_max: a half is written again only after the next reduction's barrier, which every
+  /// reader of its last contents has passed.
+  template <int K>
+  __device__ void combine(double (&m)[K]) {
+    for (int lane_mask = 16; lane_mask > 0; lane_mask >>= 1)
+      for (int k = 0; k < K; ++k) {
+        const double o = __shfl_xor_sync(0xffffffffu, m[k], lane_mask);
+        if (m[k] < o) m[k] = o;
+      }
+    parity ^= 1;
+    double* half = shared + 2 * cluster_max_warps * parity;
+    const unsigned lane = threadIdx.x & 31u, warps_per_block = blockDim.x / 32;
+    const unsigned warps = gridDim.x * warps_per_block;
+    if (lane < gridDim.x) {
+      double* copy = cooperative_groups::this_cluster().map_shared_rank(half, lane);
+      for (int k = 0; k < K; ++k)
+        copy[k * cluster_max_warps + blockIdx.x * warps_per_block + threadIdx.x / 32] = m[k];
+    }
+    sync();
+    for (int k = 0; k < K; ++k) {
+      const double* values = half + k * cluster_max_warps;
+      double r = values[0];
+      for (unsigned w = lane; w < warps; w += 32)
+        if (r < values[w]) r = values[w];
+      for (int lane_mask = 16; lane_mask > 0; lane_mask >>= 1) {
+        const double o = __shfl_xor_sync(0xffffffffu, r, lane_mask);
+        if (r < o) r = o;
+      }
+      m[k] = r;
+    }
+  }
+
+  template <class F>
+  __device__ void for_each(long n, F&& f) {
+    for (long i = first(); i < n; i += stride()) f(i);
+    sync();
+  }
+  template <class F>
+  __device__ bool any(long n, F&& f) {
+    bool r = false;
+    for (long i = first(); i < n; i += stride()) r = f(i) || r;
+    double m[1] = {r ? 1.0 : 0.0};
+    combine(m);
+    return m[0] > 0.0;
+  }
+  template <class F>
+  __device__ double max(long n, double init, F&& f) {
+    double m[1] = {max_over(first(), stride(), n, init, f)};
+    combine(m);
+    return m[0];
+  }
+  template <class F>
+  __device__ MaxPair max_pair(long n, MaxPair init, F&& f) {
+    const MaxPair p = max_pair_over(first(), stride(), n, init, f);
+    double m[2] = {p.a, p.b};
+    combine(m);
+    return {m[0], m[1]};
+  }
+  template <class F>
+  __device__ void serial(F&& f) {
+    if (is_lead()) f();
+    sync();
+  }
+  template <class F>
+  __device__ void lead(F&& f) {
+    if (is_lead()) f();
+  }
+  __device__ void flush(unsigned long long* totals) {
+    add_counts(totals);
+    sync();
   }
 };
 

@@ -51,10 +51,35 @@ __global__ void __launch_bounds__(layer_block_size)
   layer_synchronise(ex, models[0], arrays[0], stale);
 }
 
+template <class Variant, class Method, class Kernel, class Medium>
+__global__ void __launch_bounds__(layer_block_size)
+    run_layer_cluster_kernel(const LayerModel<Kernel, Medium>* __restrict__ models,
+                             const LayerArrays* __restrict__ arrays, double target, double t_stop,
+                             long max_steps, StepRule rule) {
+  __shared__ double shared[cluster_reduction_doubles];
+  ClusterExec ex{shared};
+  ClusterExec::sync();  // every block running before any writes into its shared memory
+  layer_run_to<Method>(ex, models[0], arrays[0], target, t_stop, max_steps, rule);
+  ClusterExec::sync();  // none leaves while another may still write into its shared memory
+}
+
+template <class Variant, class Kernel, class Medium>
+__global__ void __launch_bounds__(layer_block_size)
+    synchronise_layer_cluster_kernel(const LayerModel<Kernel, Medium>* __restrict__ models,
+                                     const LayerArrays* __restrict__ arrays, bool stale) {
+  __shared__ double shared[cluster_reduction_doubles];
+  ClusterExec ex{shared};
+  ClusterExec::sync();
+  layer_synchronise(ex, models[0], arrays[0], stale);
+  ClusterExec::sync();
+}
+
 /// A cooperative launch of `kernel` over as many blocks as can be resident at once (a grid
-/// sync needs them all resident), at most one per layer_block_size particles.
+/// sync needs them all resident), at most one per layer_block_size particles; their number
+/// into *blocks_out where given.
 template <class KernelFn>
-cudaError_t launch_cooperative(KernelFn kernel, long n, void** args) {
+cudaError_t launch_cooperative(KernelFn kernel, long n, void** args,
+                               unsigned* blocks_out = nullptr) {
   int device = 0, per_sm = 0, sms = 0;
   cudaError_t e = cudaGetDevice(&device);
   if (e == cudaSuccess)
@@ -64,6 +89,7 @@ cudaError_t launch_cooperative(KernelFn kernel, long n, void** args) {
   const long wanted = (n + layer_block_size - 1) / layer_block_size;
   const long resident = static_cast<long>(per_sm) * sms;
   const auto blocks = static_cast<unsigned>(wanted < resident ? wanted : resident);
+  if (blocks_out) *blocks_out = blocks;
   return cudaLaunchCooperativeKernel(reinterpret_cast<void*>(kernel), blocks, layer_block_size,
                                      args, 0, nullptr);
 }
@@ -71,18 +97,20 @@ cudaError_t launch_cooperative(KernelFn kernel, long n, void** args) {
 template <class Variant, class Kernel>
 cudaError_t launch_run_grid(ode::Method method, const LayerModel<Kernel, IkwParticleSystem>* models,
                             const LayerArrays* arrays, long n, unsigned long long* slots,
-                            double target, double t_stop, long max_steps, StepRule rule) {
+                            double target, double t_stop, long max_steps, StepRule rule,
+                            unsigned& blocks) {
   void* args[] = {&models, &arrays, &slots, &target, &t_stop, &max_steps, &rule};
   switch (method) {
     case ode::Method::dopri5:
       return launch_cooperative(
-          run_layer_grid_kernel<Variant, ode::Dopri5, Kernel, IkwParticleSystem>, n, args);
+          run_layer_grid_kernel<Variant, ode::Dopri5, Kernel, IkwParticleSystem>, n, args, &blocks);
     case ode::Method::rosenbrock:
       return launch_cooperative(
-          run_layer_grid_kernel<Variant, ode::Rosenbrock, Kernel, IkwParticleSystem>, n, args);
+          run_layer_grid_kernel<Variant, ode::Rosenbrock, Kernel, IkwParticleSystem>, n, args,
+          &blocks);
     case ode::Method::rk4:
       return launch_cooperative(run_layer_grid_kernel<Variant, ode::Rk4, Kernel, IkwParticleSystem>,
-                                n, args);
+                                n, args, &blocks);
     case ode::Method::cvode:
       break;  // refused by the caller
   }
@@ -96,6 +124,98 @@ cudaError_t launch_synchronise_grid(const LayerModel<Kernel, IkwParticleSystem>*
   void* args[] = {&models, &arrays, &slots, &stale};
   return launch_cooperative(synchronise_layer_grid_kernel<Variant, Kernel, IkwParticleSystem>, n,
                             args);
+}
+
+/// A launch configuration of one cluster of `shape`, its attribute in `attribute`.
+inline cudaLaunchConfig_t cluster_config(ClusterShape shape, cudaLaunchAttribute& attribute) {
+  attribute = {};
+  attribute.id = cudaLaunchAttributeClusterDimension;
+  attribute.val.clusterDim.x = shape.blocks;
+  attribute.val.clusterDim.y = attribute.val.clusterDim.z = 1;
+  cudaLaunchConfig_t config{};
+  config.gridDim = dim3(shape.blocks);
+  config.blockDim = dim3(shape.threads);
+  config.attrs = &attribute;
+  config.numAttrs = 1;
+  return config;
+}
+
+/// The launch of `kernel` as one cluster of `shape` (more than 8 blocks is a non-portable
+/// size, which the kernel must allow).
+template <class... Params, class... Args>
+cudaError_t launch_as_cluster(void (*kernel)(Params...), ClusterShape shape, Args... args) {
+  cudaError_t e = cudaFuncSetAttribute(kernel, cudaFuncAttributeNonPortableClusterSizeAllowed, 1);
+  if (e != cudaSuccess) return e;
+  cudaLaunchAttribute attribute;
+  const cudaLaunchConfig_t config = cluster_config(shape, attribute);
+  return cudaLaunchKernelEx(&config, kernel, args...);
+}
+
+/// Whether one cluster of `shape` can be resident on the device for `kernel` (its blocks on
+/// SMs of one GPC, with their registers and shared memory).
+template <class... Params>
+cudaError_t cluster_fits(void (*kernel)(Params...), ClusterShape shape, bool& fits) {
+  fits = false;
+  cudaError_t e = cudaFuncSetAttribute(kernel, cudaFuncAttributeNonPortableClusterSizeAllowed, 1);
+  if (e != cudaSuccess) return e;
+  cudaLaunchAttribute attribute;
+  const cudaLaunchConfig_t config = cluster_config(shape, attribute);
+  int clusters = 0;
+  e = cudaOccupancyMaxActiveClusters(&clusters, reinterpret_cast<const void*>(kernel), &config);
+  if (e == cudaErrorInvalidClusterSize || e == cudaErrorInvalidValue) {
+    (void)cudaGetLastError();  // a shape the device cannot take is an answer here, no error
+    return cudaSuccess;
+  }
+  fits = e == cudaSuccess && clusters > 0;
+  return e;
+}
+
+template <class Variant, class Kernel>
+cudaError_t launch_run_cluster(ode::Method method,
+                               const LayerModel<Kernel, IkwParticleSystem>* models,
+                               const LayerArrays* arrays, ClusterShape shape, double target,
+                               double t_stop, long max_steps, StepRule rule) {
+  switch (method) {
+    case ode::Method::dopri5:
+      return launch_as_cluster(
+          run_layer_cluster_kernel<Variant, ode::Dopri5, Kernel, IkwParticleSystem>, shape, models,
+          arrays, target, t_stop, max_steps, rule);
+    case ode::Method::rosenbrock:
+      return launch_as_cluster(
+          run_layer_cluster_kernel<Variant, ode::Rosenbrock, Kernel, IkwParticleSystem>, shape,
+          models, arrays, target, t_stop, max_steps, rule);
+    case ode::Method::rk4:
+      return launch_as_cluster(
+          run_layer_cluster_kernel<Variant, ode::Rk4, Kernel, IkwParticleSystem>, shape, models,
+          arrays, target, t_stop, max_steps, rule);
+    case ode::Method::cvode:
+      break;  // refused by the caller
+  }
+  return cudaSuccess;
+}
+
+template <class Variant, class Kernel>
+cudaError_t launch_synchronise_cluster(const LayerModel<Kernel, IkwParticleSystem>* models,
+                                       const LayerArrays* arrays, ClusterShape shape, bool stale) {
+  return launch_as_cluster(synchronise_layer_cluster_kernel<Variant, Kernel, IkwParticleSystem>,
+                           shape, models, arrays, stale);
+}
+
+template <class Variant, class Kernel>
+cudaError_t cluster_shape_fits(ode::Method method, ClusterShape shape, bool& fits) {
+  // The kernels of the three methods differ in registers; the synchronise kernel needs fewer.
+  switch (method) {
+    case ode::Method::rosenbrock:
+      return cluster_fits(
+          run_layer_cluster_kernel<Variant, ode::Rosenbrock, Kernel, IkwParticleSystem>, shape,
+          fits);
+    case ode::Method::rk4:
+      return cluster_fits(run_layer_cluster_kernel<Variant, ode::Rk4, Kernel, IkwParticleSystem>,
+                          shape, fits);
+    default:
+      return cluster_fits(run_layer_cluster_kernel<Variant, ode::Dopri5, Kernel, IkwParticleSystem>,
+                          shape, fits);
+  }
 }
 
 /// Launches on the default stream; errors are the caller's to check.

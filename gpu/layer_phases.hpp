@@ -5,6 +5,8 @@
 //   HostExec  (this file)         a plain loop per phase: the host emulation of the kernel,
 //                                 compared with the CPU operators in CI (tests/test_gpu_sph.cpp)
 //   BlockExec (gpu/layer_exec.cuh) one thread block per layer, __syncthreads() between phases
+//   ClusterExec (gpu/layer_exec.cuh) a thread-block cluster of up to 16 SMs, the cluster's
+//                                 hardware barrier between phases (a single scene)
 //   GridExec  (gpu/layer_exec.cuh) a cooperative grid, grid-wide sync between phases (large N)
 //
 // Each phase calls the same per-particle and per-pair functions of physics/ as the CPU

@@ -55,14 +55,76 @@ struct DeviceLayers<Kernel>::Impl {
   cudaEvent_t start = nullptr, stop = nullptr;
   double last_run = 0.0;
   unsigned long long* slots = nullptr;  // the grid executor's reduction slots
-  /// One layer large enough for a cooperative grid (GridExec) rather than one block.
-  bool grid() const { return models.size() == 1 && models[0].n > grid_threshold; }
+  LayerLayout layout = LayerLayout::block;
+  bool chosen = false;               // layout was asked for, not chosen automatically
+  detail::ClusterShape shape{};      // found at the first launch (blocks 0 until then)
+  unsigned blocks = 0, threads = 0;  // of the last run_to
+  bool grid() const { return layout == LayerLayout::grid; }
+  bool cluster() const { return layout == LayerLayout::cluster; }
+  /// The cluster's shape for the method's kernel; without one an automatic layout becomes
+  /// one block.
+  void find_shape(ode::Method method);
 };
+
+namespace {
+
+/// The layout of `models` for the one asked for (LayerLayout's rules).
+template <class Model>
+LayerLayout resolve_layout(const std::vector<Model>& models, LayerLayout wanted) {
+  if (models.size() != 1) {
+    if (wanted != LayerLayout::automatic && wanted != LayerLayout::block)
+      throw std::invalid_argument(std::string("the layout \"") + layer_layout_name(wanted) +
+                                  "\" is for a single layer; an ensemble runs one block per layer");
+    return LayerLayout::block;
+  }
+  const long n = models[0].n;
+  if (wanted == LayerLayout::cluster && n > grid_threshold)
+    throw std::invalid_argument("a cluster holds at most " + std::to_string(grid_threshold) +
+                                " particles (16 blocks of 512 threads); this layer has " +
+                                std::to_string(n));
+  if (wanted != LayerLayout::automatic) return wanted;
+  if (n > grid_threshold) return LayerLayout::grid;
+  return n < cluster_threshold ? LayerLayout::block : LayerLayout::cluster;
+}
+
+}  // namespace
+
+template <class Kernel>
+void DeviceLayers<Kernel>::Impl::find_shape(ode::Method method) {
+  if (!cluster() || shape.blocks != 0) return;
+  const long n = models[0].n;
+  // A warp per SM sub-partition (128 threads) and a thread per particle where 16 blocks
+  // allow it; else larger blocks. Fewer blocks where the device takes no cluster this large.
+  const long preferred = (n + 127) / 128;
+  auto blocks = static_cast<unsigned>(std::clamp<long>(preferred, 2, cluster_max_blocks));
+  for (; blocks >= 2; blocks /= 2) {
+    const long per_block = (n + blocks - 1) / blocks;
+    const auto threads = static_cast<unsigned>(32 * ((per_block + 31) / 32));
+    if (threads > static_cast<unsigned>(layer_block_size)) break;
+    const detail::ClusterShape candidate{blocks, threads};
+    bool fits = false;
+    check(
+        fma ? detail::cluster_shape_fits<detail::FusedMultiplyAdd, Kernel>(method, candidate, fits)
+            : detail::cluster_shape_fits<detail::NoFusedMultiplyAdd, Kernel>(method, candidate,
+                                                                             fits),
+        "asking whether a cluster fits");
+    if (fits) {
+      shape = candidate;
+      return;
+    }
+  }
+  if (chosen)
+    throw std::runtime_error("no thread-block cluster of " + std::to_string(n) +
+                             " threads fits on this device (cuda_layout = \"cluster\")");
+  layout = LayerLayout::block;
+}
 
 template <class Kernel>
 DeviceLayers<Kernel>::DeviceLayers(const std::vector<Model>& models, int device,
-                                   bool fused_multiply_add)
+                                   bool fused_multiply_add, LayerLayout layout)
     : d_(std::make_unique<Impl>()) {
+  d_->layout = resolve_layout(models, layout);
+  d_->chosen = layout != LayerLayout::automatic;
   const int found = device_count();
   if (found == 0) throw std::runtime_error("no CUDA device found");
   if (device < 0 || device >= found)
@@ -182,21 +244,36 @@ void DeviceLayers<Kernel>::run_to(ode::Method method, double target, double t_st
   check(cudaSetDevice(d.device), "cudaSetDevice");
   check(cudaEventRecord(d.start), "cudaEventRecord");
   const int layers = count();
+  d.find_shape(method);
   if (d.grid()) {
     check(cudaMemset(d.slots, 0, grid_reduction_slots * sizeof(unsigned long long)),
           "clearing the slots");
     const long n = d.models[0].n;
     check(d.fma ? detail::launch_run_grid<detail::FusedMultiplyAdd, Kernel>(
-                      method, d.d_models, d.d_arrays, n, d.slots, target, t_stop, max_steps, rule)
+                      method, d.d_models, d.d_arrays, n, d.slots, target, t_stop, max_steps, rule,
+                      d.blocks)
                 : detail::launch_run_grid<detail::NoFusedMultiplyAdd, Kernel>(
-                      method, d.d_models, d.d_arrays, n, d.slots, target, t_stop, max_steps, rule),
+                      method, d.d_models, d.d_arrays, n, d.slots, target, t_stop, max_steps, rule,
+                      d.blocks),
           "launching the layer kernel (cooperative grid)");
-  } else if (d.fma) {
-    detail::launch_run<detail::FusedMultiplyAdd, Kernel>(method, d.d_models, d.d_arrays, layers,
-                                                         target, t_stop, max_steps, rule);
+    d.threads = layer_block_size;
+  } else if (d.cluster()) {
+    check(d.fma ? detail::launch_run_cluster<detail::FusedMultiplyAdd, Kernel>(
+                      method, d.d_models, d.d_arrays, d.shape, target, t_stop, max_steps, rule)
+                : detail::launch_run_cluster<detail::NoFusedMultiplyAdd, Kernel>(
+                      method, d.d_models, d.d_arrays, d.shape, target, t_stop, max_steps, rule),
+          "launching the layer kernel (cluster)");
+    d.blocks = d.shape.blocks;
+    d.threads = d.shape.threads;
   } else {
-    detail::launch_run<detail::NoFusedMultiplyAdd, Kernel>(method, d.d_models, d.d_arrays, layers,
+    if (d.fma)
+      detail::launch_run<detail::FusedMultiplyAdd, Kernel>(method, d.d_models, d.d_arrays, layers,
                                                            target, t_stop, max_steps, rule);
+    else
+      detail::launch_run<detail::NoFusedMultiplyAdd, Kernel>(method, d.d_models, d.d_arrays, layers,
+                                                             target, t_stop, max_steps, rule);
+    d.blocks = static_cast<unsigned>(layers);
+    d.threads = layer_block_size;
   }
   check(cudaGetLastError(), "launching the layer kernel");
   check(cudaEventRecord(d.stop), "cudaEventRecord");
@@ -210,6 +287,7 @@ template <class Kernel>
 void DeviceLayers<Kernel>::synchronise(bool stale) {
   Impl& d = *d_;
   check(cudaSetDevice(d.device), "cudaSetDevice");
+  d.find_shape(ode::Method::dopri5);  // (a shape found for the run's method stays)
   if (d.grid()) {
     check(cudaMemset(d.slots, 0, grid_reduction_slots * sizeof(unsigned long long)),
           "clearing the slots");
@@ -219,6 +297,12 @@ void DeviceLayers<Kernel>::synchronise(bool stale) {
                 : detail::launch_synchronise_grid<detail::NoFusedMultiplyAdd, Kernel>(
                       d.d_models, d.d_arrays, n, d.slots, stale),
           "launching the synchronise kernel (cooperative grid)");
+  } else if (d.cluster()) {
+    check(d.fma ? detail::launch_synchronise_cluster<detail::FusedMultiplyAdd, Kernel>(
+                      d.d_models, d.d_arrays, d.shape, stale)
+                : detail::launch_synchronise_cluster<detail::NoFusedMultiplyAdd, Kernel>(
+                      d.d_models, d.d_arrays, d.shape, stale),
+          "launching the synchronise kernel (cluster)");
   } else if (d.fma) {
     detail::launch_synchronise<detail::FusedMultiplyAdd, Kernel>(d.d_models, d.d_arrays, count(),
                                                                  stale);
@@ -235,7 +319,43 @@ double DeviceLayers<Kernel>::last_run_seconds() const {
   return d_->last_run;
 }
 
+template <class Kernel>
+LayerLayout DeviceLayers<Kernel>::layout() const {
+  return d_->layout;
+}
+
+template <class Kernel>
+unsigned DeviceLayers<Kernel>::launch_blocks() const {
+  return d_->blocks;
+}
+
+template <class Kernel>
+unsigned DeviceLayers<Kernel>::launch_threads() const {
+  return d_->threads;
+}
+
 template class DeviceLayers<CubicSpline<1>>;
+
+LayerLayout layer_layout_named(const std::string& name) {
+  for (LayerLayout l :
+       {LayerLayout::automatic, LayerLayout::block, LayerLayout::cluster, LayerLayout::grid})
+    if (name == layer_layout_name(l)) return l;
+  throw std::invalid_argument("no layer layout \"" + name + "\" (auto, block, cluster, grid)");
+}
+
+const char* layer_layout_name(LayerLayout layout) {
+  switch (layout) {
+    case LayerLayout::automatic:
+      return "auto";
+    case LayerLayout::block:
+      return "block";
+    case LayerLayout::cluster:
+      return "cluster";
+    case LayerLayout::grid:
+      return "grid";
+  }
+  return "auto";
+}
 
 double device_copy_bandwidth(std::size_t bytes, int repeats, int device) {
   check(cudaSetDevice(device), "cudaSetDevice");

@@ -1,7 +1,8 @@
 #pragma once
 // Layers resident on the GPU: the whole coupled step of gpu/layer_phases.hpp run by one thread
-// block per layer (one layer: a scene; many: an ensemble of independent scenes in one launch).
-// Host code, no CUDA header.
+// block per layer (one layer: a scene; many: an ensemble of independent scenes in one launch),
+// or one layer by a thread-block cluster or a cooperative grid (LayerLayout). Host code, no
+// CUDA header.
 //
 //   gpu::DeviceLayers<CubicSpline<1>> layers({model});   // device 0; throws without one
 //   layers.upload(0, host_arrays);                        // every array and the scalars
@@ -12,6 +13,7 @@
 // asked to. Each layer has its own arrays (its own particle count); run_to takes every layer's
 // steps to the same target (each with its own clock and step sequence).
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "gpu/layer_phases.hpp"
@@ -21,12 +23,26 @@
 
 namespace bubbly::gpu {
 
-/// Threads per block: a power of two.
+/// Threads per block (at most; a cluster's blocks may be smaller): a power of two.
 inline constexpr int layer_block_size = 512;
+/// Blocks of a cluster: 16 is the most an H100 / H200 takes (a non-portable size).
+inline constexpr int cluster_max_blocks = 16;
 /// A single layer of more particles than this runs on a cooperative grid (GridExec: as many
-/// blocks as fit on the device, grid-wide syncs between phases); smaller ones, and every
-/// layer of an ensemble, in one block each (BlockExec).
-inline constexpr long grid_threshold = 16 * layer_block_size;
+/// blocks as fit on the device, grid-wide syncs between phases), by default.
+inline constexpr long grid_threshold = cluster_max_blocks * layer_block_size;
+/// A single layer of fewer particles than this runs in one block, by default.
+inline constexpr long cluster_threshold = 256;
+
+/// How a single layer is laid out on the device (an ensemble's layers take one block each):
+///   block    one thread block (one SM), __syncthreads() between phases (BlockExec);
+///   cluster  a thread-block cluster of up to 16 blocks on as many SMs, each thread one
+///            particle where it can (blocks of 128 threads, then larger), the hardware's
+///            cluster barrier between phases, reductions in distributed shared memory
+///            (ClusterExec; sm_90), at most grid_threshold particles;
+///   grid     a cooperative grid of as many blocks as are resident, grid-wide syncs (GridExec);
+///   automatic  block below cluster_threshold particles, cluster up to grid_threshold (block
+///            where no cluster fits), grid above.
+enum class LayerLayout { automatic, block, cluster, grid };
 
 template <class Kernel>
 class DeviceLayers {
@@ -35,9 +51,13 @@ class DeviceLayers {
 
   /// Allocates every layer's arrays on `device`. fused_multiply_add false: the kernels built
   /// with -fmad=false, which evaluate every expression in the same roundings as the host
-  /// (tests). Throws std::runtime_error ("no CUDA device found", or CUDA's text).
+  /// (tests). `layout`: of a single layer (several layers take one block each; another
+  /// layout for them is a std::invalid_argument, as is a cluster of more than
+  /// grid_threshold particles). Throws std::runtime_error ("no CUDA device found", or
+  /// CUDA's text).
   explicit DeviceLayers(const std::vector<Model>& models, int device = 0,
-                        bool fused_multiply_add = true);
+                        bool fused_multiply_add = true,
+                        LayerLayout layout = LayerLayout::automatic);
   ~DeviceLayers();
   DeviceLayers(const DeviceLayers&) = delete;
   DeviceLayers& operator=(const DeviceLayers&) = delete;
@@ -60,11 +80,22 @@ class DeviceLayers {
   void synchronise(bool stale = true);
   /// Device time of the last run_to, s (CUDA events).
   double last_run_seconds() const;
+  /// The layout the layers run in (automatic resolved; a cluster's shape is found at the
+  /// first run_to, for its method's kernel, and where none fits an automatic layout becomes
+  /// a block), and the blocks and threads per block of the last run_to (0 before).
+  LayerLayout layout() const;
+  unsigned launch_blocks() const;
+  unsigned launch_threads() const;
 
  private:
   struct Impl;
   std::unique_ptr<Impl> d_;
 };
+
+/// "auto", "block", "cluster", "grid" (the scene's cuda_layout); std::invalid_argument for
+/// another name.
+LayerLayout layer_layout_named(const std::string& name);
+const char* layer_layout_name(LayerLayout layout);
 
 /// The kernel the device is built for (each kernel type is another set of instantiations;
 /// scenes with another are refused with backend = "cuda").

@@ -17,7 +17,9 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "framework/resident_layer.hpp"
@@ -210,6 +212,47 @@ TEST_CASE("gpu sph: stages 1 -> 2 -> 3 at L/200 to 0.7 ms on the device as on th
                 spread_mom / std::abs(mom));
     CHECK(dE <= 10.0 * spread_E + 1e-14 * std::abs(E));
     CHECK(dmom <= 10.0 * spread_mom + 1e-14 * std::abs(mom));
+  }
+}
+
+TEST_CASE("gpu sph: one block, a cluster and a grid take the same steps to the bit",
+          "[gpu][sph][layout]") {
+  require_device();
+  // The executors differ only in their barriers and in how they reduce; every reduction is a
+  // maximum (exact in any order), every order-dependent sum is taken by one thread, and the
+  // stage changes are put in the CPU's order on the host. So the three layouts must agree
+  // bit for bit, through the stages: L/200 to 0.7 ms with the default dopri5, 21 particles
+  // to foam and 4 alone (the stage test above), and the seed's first 1000 steps.
+  const auto counter = [](const ParticleSimulation& sim, const char* name) {
+    for (const auto& [key, value] : sim.counters())
+      if (key == name) return value;
+    return 0.0;
+  };
+  for (const auto& [spacing, t_end, steps] :
+       {std::tuple{2.5e-4, 7e-4, -1L}, std::tuple{5e-5, 1e-2, 1000L}}) {
+    std::vector<std::unique_ptr<ParticleSimulation>> runs;
+    for (const char* layout : {"block", "cluster", "grid"}) {
+      runs.push_back(std::make_unique<ParticleSimulation>(
+          seed(spacing, t_end, {"dt_out=1e-6", fmt::format("cuda_layout=\"{}\"", layout)})));
+      ParticleSimulation& sim = *runs.back();
+      sim.use_device_layer(true);
+      sim.run_quiet(steps);
+      std::printf("L = %.3g m / %zu particles, %s: %ld steps, %g blocks of %g threads\n", 0.05,
+                  sim.store().size(), layout, sim.scheduler().steps(), counter(sim, "gpu_blocks"),
+                  counter(sim, "gpu_threads_per_block"));
+    }
+    ParticleSimulation &block = *runs[0], &cluster = *runs[1], &grid = *runs[2];
+    CHECK(counter(block, "gpu_blocks") == 1.0);
+    CHECK(counter(cluster, "gpu_blocks") >= 2.0);
+    CHECK(counter(grid, "gpu_blocks") >= 1.0);
+    for (ParticleSimulation* other : {&cluster, &grid}) {
+      CHECK(other->scheduler().steps() == block.scheduler().steps());
+      CHECK(other->scheduler().time() == block.scheduler().time());
+      CHECK(difference(*other, block, {"p", "v", "R", "Rdot", "K", "x", "rho", "stage"}) == 0.0);
+      CHECK(other->events()->rows == block.events()->rows);
+      for (const char* c : {"bubble_steps", "bubble_rejected", "bubble_rhs_evals"})
+        CHECK(counter(*other, c) == counter(block, c));
+    }
   }
 }
 
