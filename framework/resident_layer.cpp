@@ -4,8 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <optional>
 #include <stdexcept>
+#include <string>
 #include <type_traits>
 #include <vector>
 
@@ -53,6 +55,9 @@ struct ResidentLayer::Engine {
   virtual void synchronise() = 0;
   double seconds = 0.0;
   unsigned blocks = 0, threads = 0;  ///< the device's launch (0: on the host, or an ensemble)
+  /// The scalars' phase cycles and steps, where the device timed its phases.
+  std::vector<double> phase_cycles;
+  long timed_steps = 0;
 };
 
 namespace {
@@ -132,7 +137,10 @@ class EngineFor final : public ResidentLayer::Engine {
 
   void run_to(double target, double t_stop, long max_steps, const StepRule& rule,
               ResidentLayer::Clock& clock) override {
-    if (!started_) start(clock.t);
+    if (!started_) {
+      start(clock.t);
+      first_timed_step_ = clock.steps;
+    }
     scalars_.t = clock.t;
     scalars_.last_dt = clock.last_dt;
     scalars_.steps = clock.steps;
@@ -148,6 +156,11 @@ class EngineFor final : public ResidentLayer::Engine {
         blocks = device_->launch_blocks();
         threads = device_->launch_threads();
         device_->download(0, host_, false, events_);
+        if (scalars_.time_phases) {
+          phase_cycles.assign(scalars_.phase_cycles,
+                              scalars_.phase_cycles + gpu::layer_phase_slots);
+          timed_steps = scalars_.steps - first_timed_step_;
+        }
 #endif
       }
       report();
@@ -271,6 +284,9 @@ class EngineFor final : public ResidentLayer::Engine {
     scalars_.ambient_work = r.ambient_work;
     scalars_.have_rates = r.have_rates ? 1 : 0;
     scalars_.bubble_failed = static_cast<int>(model_.n);
+    // A diagnostic (gpu/README.md): the device's cycles per barrier of a step.
+    const char* timing = std::getenv("BUBBLY_GPU_PHASE_TIMES");
+    scalars_.time_phases = timing && std::string(timing) == "1" ? 1 : 0;
     // The position order the cell rates' sort starts from (ties keep it), once there is one.
     const std::vector<std::size_t>& order = gas_.position_order();
     if (!order.empty()) {
@@ -371,7 +387,8 @@ class EngineFor final : public ResidentLayer::Engine {
   std::vector<gpu::StageEvent> host_events_, events_;
   unsigned long long reported_[gpu::layer_stat_count] = {};
   bool started_ = false;
-  bool stale_ = false;  ///< steps taken since the last synchronise()
+  bool stale_ = false;         ///< steps taken since the last synchronise()
+  long first_timed_step_ = 0;  ///< the clock's steps at the first run_to (phase timing)
 #ifdef BUBBLY_HAVE_CUDA
   std::unique_ptr<DeviceFor<Kernel>> device_;
 #endif
@@ -406,6 +423,11 @@ void ResidentLayer::counters(Sums& out) const {
   if (engine_->blocks == 0) return;
   out.emplace_back("gpu_blocks", static_cast<double>(engine_->blocks));
   out.emplace_back("gpu_threads_per_block", static_cast<double>(engine_->threads));
+  // Per step of this process's launches (a restart's earlier steps are not counted).
+  for (std::size_t k = 0; k < engine_->phase_cycles.size() && engine_->timed_steps > 0; ++k)
+    if (engine_->phase_cycles[k] > 0)
+      out.emplace_back(fmt::format("gpu_barrier_{:02}_cycles_per_step", k),
+                       engine_->phase_cycles[k] / static_cast<double>(engine_->timed_steps));
 }
 
 // --- LayerEnsemble ------------------------------------------------------------------------

@@ -61,10 +61,34 @@ __device__ inline MaxPair block_max_pair(double* shared, int& parity, MaxPair m)
   return r;
 }
 
-/// What both device executors share: the bubble counters, kept per thread and added into
-/// the totals by one atomic each (then the executor's barrier), and the atomics.
+/// What the device executors share: the bubble counters, kept per thread and added into
+/// the totals by one atomic each (then the executor's barrier), the atomics, and the phase
+/// timing (LayerScalars::time_phases: tick() after each barrier, by every thread, so that
+/// all count the same barriers; the lead thread adds the cycles).
 struct DeviceCounters {
   unsigned long long counts[layer_stat_count] = {};
+  unsigned long long* phase_cycles = nullptr;  ///< null: not timed
+  bool timing_lead = false;
+  int phase = 0;
+  long long phase_start = 0;
+
+  __device__ void time_phases(LayerScalars* s, bool lead) {
+    if (!s->time_phases) return;
+    phase_cycles = s->phase_cycles;
+    timing_lead = lead;
+    phase_start = clock64();
+  }
+  __device__ void begin_step() { phase = 0; }
+  __device__ void tick() {
+    if (!phase_cycles) return;
+    if (timing_lead) {
+      const long long now = clock64();
+      phase_cycles[phase < layer_phase_slots ? phase : layer_phase_slots - 1] +=
+          static_cast<unsigned long long>(now - phase_start);
+      phase_start = now;
+    }
+    ++phase;
+  }
 
   __device__ void count(int slot, long long v) {
     counts[slot] += static_cast<unsigned long long>(v);
@@ -90,25 +114,34 @@ struct BlockExec : DeviceCounters {
   __device__ void for_each(long n, F&& f) {
     for (long i = threadIdx.x; i < n; i += blockDim.x) f(i);
     __syncthreads();
+    tick();
   }
   template <class F>
   __device__ bool any(long n, F&& f) {
     int r = 0;
     for (long i = threadIdx.x; i < n; i += blockDim.x) r |= f(i) ? 1 : 0;
-    return __syncthreads_or(r) != 0;
+    const bool result = __syncthreads_or(r) != 0;
+    tick();
+    return result;
   }
   template <class F>
   __device__ double max(long n, double init, F&& f) {
-    return block_max(shared, parity, max_over(threadIdx.x, blockDim.x, n, init, f));
+    const double m = block_max(shared, parity, max_over(threadIdx.x, blockDim.x, n, init, f));
+    tick();
+    return m;
   }
   template <class F>
   __device__ MaxPair max_pair(long n, MaxPair init, F&& f) {
-    return block_max_pair(shared, parity, max_pair_over(threadIdx.x, blockDim.x, n, init, f));
+    const MaxPair m =
+        block_max_pair(shared, parity, max_pair_over(threadIdx.x, blockDim.x, n, init, f));
+    tick();
+    return m;
   }
   template <class F>
   __device__ void serial(F&& f) {
     if (threadIdx.x == 0) f();
     __syncthreads();
+    tick();
   }
   template <class F>
   __device__ void lead(F&& f) {
@@ -136,7 +169,11 @@ struct ClusterExec : DeviceCounters {
 
   /// The cluster's barrier, with release and acquire at cluster scope: what a thread wrote
   /// before it, in global or shared memory, is seen by every thread of the cluster after it.
-  __device__ static void sync() { cooperative_groups::this_cluster().sync(); }
+  __device__ static void barrier() { cooperative_groups::this_cluster().sync(); }
+  __device__ void sync() {
+    barrier();
+    tick();
+  }
   __device__ static long first() {
     return blockIdx.x * static_cast<long>(blockDim.x) + threadIdx.x;
   }
@@ -241,7 +278,10 @@ struct GridExec : DeviceCounters {
 
   __device__ GridExec(double* s, unsigned long long* grid_slots) : shared(s), slots(grid_slots) {}
 
-  __device__ static void sync() { cooperative_groups::this_grid().sync(); }
+  __device__ void sync() {
+    cooperative_groups::this_grid().sync();
+    tick();
+  }
   __device__ static long first() {
     return blockIdx.x * static_cast<long>(blockDim.x) + threadIdx.x;
   }

@@ -19,6 +19,7 @@ __global__ void __launch_bounds__(layer_block_size)
                       long max_steps, StepRule rule) {
   __shared__ double shared[block_reduction_doubles];
   BlockExec ex{shared};
+  ex.time_phases(arrays[blockIdx.x].s, threadIdx.x == 0);
   layer_run_to<Method>(ex, models[blockIdx.x], arrays[blockIdx.x], target, t_stop, max_steps, rule);
 }
 
@@ -38,6 +39,7 @@ __global__ void __launch_bounds__(layer_block_size)
                           double target, double t_stop, long max_steps, StepRule rule) {
   __shared__ double shared[block_reduction_doubles];
   GridExec ex{shared, slots};
+  ex.time_phases(arrays[0].s, GridExec::is_lead());
   layer_run_to<Method>(ex, models[0], arrays[0], target, t_stop, max_steps, rule);
 }
 
@@ -58,9 +60,10 @@ __global__ void __launch_bounds__(layer_block_size)
                              long max_steps, StepRule rule) {
   __shared__ double shared[cluster_reduction_doubles];
   ClusterExec ex{shared};
-  ClusterExec::sync();  // every block running before any writes into its shared memory
+  ClusterExec::barrier();  // every block running before any writes into its shared memory
+  ex.time_phases(arrays[0].s, ClusterExec::is_lead());
   layer_run_to<Method>(ex, models[0], arrays[0], target, t_stop, max_steps, rule);
-  ClusterExec::sync();  // none leaves while another may still write into its shared memory
+  ClusterExec::barrier();  // none leaves while another may still write into its shared memory
 }
 
 template <class Variant, class Kernel, class Medium>
@@ -69,9 +72,9 @@ __global__ void __launch_bounds__(layer_block_size)
                                      const LayerArrays* __restrict__ arrays, bool stale) {
   __shared__ double shared[cluster_reduction_doubles];
   ClusterExec ex{shared};
-  ClusterExec::sync();
+  ClusterExec::barrier();
   layer_synchronise(ex, models[0], arrays[0], stale);
-  ClusterExec::sync();
+  ClusterExec::barrier();
 }
 
 /// A cooperative launch of `kernel` over as many blocks as can be resident at once (a grid

@@ -78,6 +78,9 @@ enum LayerStat : int {
 
 enum LayerFailure : int { failure_none = 0, failure_density, failure_velocity, failure_bubble };
 
+/// Barriers of a step timed apart (LayerScalars::phase_cycles); later ones share the last.
+inline constexpr int layer_phase_slots = 16;
+
 /// The layer's scalars: the clock, the step bound's maxima, the boundary accumulators, the
 /// cell list's frame, counters, events and the first failure.
 struct LayerScalars {
@@ -98,6 +101,11 @@ struct LayerScalars {
   int failure_status;    ///< ode::Status of a bubble failure
   double failure_t, failure_value;
   int stopped_for_events;  ///< returned early: the event buffer needs draining
+  /// A diagnostic of the device executors (BUBBLY_GPU_PHASE_TIMES=1): when set, the lead
+  /// thread adds the clock cycles from each barrier of a step to the next into
+  /// phase_cycles[k], k the barrier's place in the step (the first, from the step's start).
+  int time_phases;
+  unsigned long long phase_cycles[layer_phase_slots];
 };
 
 /// The arrays of one layer (host or device memory), n entries each unless said.
@@ -153,8 +161,9 @@ BUBBLY_HD MaxPair max_pair_over(long first, long stride, long n, MaxPair init, F
 /// for_each (a phase over n items, then a barrier), any / max (the same, reduced; the
 /// result is the same for every thread), max_pair (two maxima at once), serial (one thread, then a
 /// barrier), lead (one thread, no barrier: for writes that no other thread reads before the next
-/// barrier), count (the bubble counters, kept per thread and added into the totals by flush) and
-/// the atomics increment and lower. Every operation but lead ends in a barrier, so none needs one
+/// barrier), count (the bubble counters, kept per thread and added into the totals by flush),
+/// the atomics increment and lower, and begin_step (a step begins: the device executors'
+/// phase timing). Every operation but lead ends in a barrier, so none needs one
 /// before it: a device step costs one barrier per phase, and the phases below avoid the ones they
 /// can (a grid-wide barrier costs microseconds). serial and lead run on one and the same thread,
 /// which sees what it wrote in either without a barrier (the wall list's count, the outer
@@ -196,6 +205,7 @@ struct HostExec {
   void lower(int* slot, int v) {
     if (v < *slot) *slot = v;
   }
+  void begin_step() {}  // the device executors' phase timing
 };
 
 namespace detail {
@@ -720,6 +730,7 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
       ex.lead([&] { A.s->stopped_for_events = 1; });
       break;
     }
+    ex.begin_step();
     double stable = sph_stable_step(M.cfl, M.pair.h, A.s->c_max, A.s->mu_max, M.pair.av);
     if (M.ring_phase > 0.0) {
       if (ring_rate < 0.0)
