@@ -242,15 +242,15 @@ class EngineFor final : public ResidentLayer::Engine {
     a.K3 = store_.data("K3");
     a.t3 = store_.data("t3");
     a.Kdot = store_.data("Kdot");
-    double** doubles[] = {&a.acc, &a.drho, &a.pr2,  &a.inv_rho2,   &a.x0,
-                          &a.v0,  &a.rho0, &a.rate, &a.near_force, &a.bubble_t};
+    double** doubles[] = {&a.acc,  &a.drho, &a.pr2,        &a.inv_rho2,    &a.x0,      &a.v0,
+                          &a.rho0, &a.rate, &a.near_force, &a.ambient_acc, &a.bubble_t};
     doubles_.resize(std::size(doubles));
     for (std::size_t k = 0; k < std::size(doubles); ++k) {
       doubles_[k].assign(n, 0.0);
       *doubles[k] = doubles_[k].data();
     }
-    int** ints[] = {&a.neighbours, &a.cell,    &a.by_cell,      &a.slot,
-                    &a.by_x,       &a.entered, &a.bubble_status};
+    int** ints[] = {&a.neighbours, &a.cell,    &a.by_cell,       &a.slot,
+                    &a.by_x,       &a.entered, &a.bubble_status, &a.outer};
     ints_.resize(std::size(ints));
     for (std::size_t k = 0; k < std::size(ints); ++k) {
       ints_[k].assign(n, 0);

@@ -93,6 +93,7 @@ struct LayerScalars {
   double origin, inv_cell, x_hi;
   long dims;
   int have_rates, by_x_ready, near_count, invalid;
+  unsigned long long outer_count;  ///< entries of LayerArrays::outer (0 between sweeps)
   unsigned long long stats[layer_stat_count];
   unsigned long long event_count;
   int failure;           ///< LayerFailure
@@ -113,8 +114,8 @@ struct LayerArrays {
   // The store's fields.
   double *x, *v, *m, *rho, *p, *c, *R, *Rdot, *h_bubble, *stage, *K, *p_gas, *K3, *t3, *Kdot;
   // The operators' own state and scratch.
-  double *acc, *drho, *pr2, *inv_rho2, *x0, *v0, *rho0, *rate, *near_force;
-  int *neighbours, *cell, *by_cell, *slot, *by_x, *entered;
+  double *acc, *drho, *pr2, *inv_rho2, *x0, *v0, *rho0, *rate, *near_force, *ambient_acc;
+  int *neighbours, *cell, *by_cell, *slot, *by_x, *entered, *outer;
   double* bubble_t;    ///< time a failed bubble reached
   int* bubble_status;  ///< its ode::Status
   StageEvent* events;
@@ -448,6 +449,10 @@ BUBBLY_HD void layer_sweep(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
       for_each_near([&](int, int) { ++count; });
       A.s->near_count = count;
     });
+  // The ambient on the outer boundary (SphHydro::outer_surface_sweep) acts on the particles
+  // within the kernel's reach of the outermost one: each takes its own in the sweep, after
+  // its pairs and its images as the CPU adds them, and lists itself for the sums.
+  const double reach_lo = A.s->x_hi - M.radius;
   const auto pair_sums = [&](long il) {
     const int i = static_cast<int>(il);
     double a[1] = {0.0}, drho = 0.0, mu = 0.0;
@@ -466,8 +471,7 @@ BUBBLY_HD void layer_sweep(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
       sph_pair_rates<Momentum, Continuity>(rule, si, dx, dv, r2, A.m[j], A.rho[j], A.pr2[j], A.c[j],
                                            a, drho, mu);
     }
-    if constexpr (Momentum) A.acc[i] = a[0];
-    if constexpr (Continuity) A.drho[i] = drho;
+    double acc = a[0];
     if (xi < M.radius) {
       // A wall particle: its pull from the images of the wall particles, added after its
       // own pairs, as the CPU adds them.
@@ -485,12 +489,35 @@ BUBBLY_HD void layer_sweep(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
                                              A.c[j], aw, drho_w, mirror_mu);
       });
       if constexpr (Momentum) {
-        A.acc[i] += aw[0];
+        acc += aw[0];
         A.near_force[k_self] = A.m[i] * aw[0];
       }
-      if constexpr (Continuity) A.drho[i] += drho_w;
+      if constexpr (Continuity) drho += drho_w;
     }
-    if constexpr (Momentum) A.neighbours[i] = count;
+    if constexpr (Momentum) {
+      if (M.outer_only && xi >= reach_lo) {
+        double amb[1] = {0.0};
+        if (count == 0) {
+          // Only the outermost particle itself can be lone and within reach of the end.
+          amb[0] = lone_surface_acceleration(M.p_ambient, M.face, A.m[i], true);
+        } else {
+          for (long s = b; s < e; ++s) {
+            const int j = A.by_cell[s];
+            const double dx[1] = {xi - A.x[j]};
+            const double r2 = dx[0] * dx[0];
+            if (r2 >= rule.r2max || j == i) continue;
+            ambient_surface_pair(rule, M.p_ambient, A.m[j], A.inv_rho2[i], A.inv_rho2[j], dx, r2,
+                                 amb);
+          }
+        }
+        acc += amb[0];
+        A.ambient_acc[i] = amb[0];
+        A.outer[ex.increment(&A.s->outer_count)] = i;
+      }
+      A.acc[i] = acc;
+      A.neighbours[i] = count;
+    }
+    if constexpr (Continuity) A.drho[i] = drho;
     return mu;
   };
   if constexpr (!Momentum) {
@@ -504,43 +531,23 @@ BUBBLY_HD void layer_sweep(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
     for (int k = 0; k < A.s->near_count; ++k) force += A.near_force[k];
     A.s->wall_force = force;
     if (!M.outer_only) return;
-    // The ambient on the outer boundary (SphHydro::outer_surface_sweep): the particles within
-    // the kernel's reach of the outermost one, taken in index order as the CPU sums them.
-    const double x_hi = A.s->x_hi, reach_lo = x_hi - M.radius;
-    const long first_cell = detail::cell_of(reach_lo, A.s->origin, A.s->inv_cell, A.s->dims);
-    long first = n;
-    while (first > 0 && A.cell[A.by_cell[first - 1]] >= first_cell) --first;
+    // The ambient's force and power summed in index order, as the CPU sums them: the list
+    // (a few particles, in the order the threads took their places) sorted first.
+    const auto k_outer = static_cast<long>(A.s->outer_count);
+    for (long k = 1; k < k_outer; ++k)
+      for (long q = k; q > 0 && A.outer[q] < A.outer[q - 1]; --q) {
+        const int t = A.outer[q];
+        A.outer[q] = A.outer[q - 1];
+        A.outer[q - 1] = t;
+      }
     double ambient_force = 0.0, power = 0.0;
-    int last = -1;
-    while (true) {
-      int i = -1;
-      for (long s = first; s < n; ++s) {
-        const int j = A.by_cell[s];
-        if (j > last && A.x[j] >= reach_lo && (i < 0 || j < i)) i = j;
-      }
-      if (i < 0) break;
-      last = i;
-      double a[1] = {0.0};
-      if (A.neighbours[i] == 0) {
-        a[0] = lone_surface_acceleration(M.p_ambient, M.face, A.m[i], true);
-        A.acc[i] += a[0];
-        power += A.m[i] * a[0] * A.v[i];
-        ambient_force += A.m[i] * a[0];
-        continue;
-      }
-      long b, e;
-      detail::candidate_range(A, n, i, b, e);
-      for (long s = b; s < e; ++s) {
-        const int j = A.by_cell[s];
-        const double dx[1] = {A.x[i] - A.x[j]};
-        const double r2 = dx[0] * dx[0];
-        if (r2 >= rule.r2max || j == i) continue;
-        ambient_surface_pair(rule, M.p_ambient, A.m[j], A.inv_rho2[i], A.inv_rho2[j], dx, r2, a);
-      }
-      A.acc[i] += a[0];
-      power += A.m[i] * a[0] * A.v[i];
-      ambient_force += A.m[i] * a[0];
+    for (long k = 0; k < k_outer; ++k) {
+      const int i = A.outer[k];
+      const double a = A.ambient_acc[i];
+      power += A.m[i] * a * A.v[i];
+      ambient_force += A.m[i] * a;
     }
+    A.s->outer_count = 0;
     A.s->ambient_force = ambient_force;
     A.s->ambient_power = power;
     // The boundary impulses of the step are added by the same thread (layer_hydro).
