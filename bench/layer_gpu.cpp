@@ -7,6 +7,8 @@
 //                         the bytes of each particle's state read once and written once per
 //                         step (layer_state_bytes) over the measured device-to-device copy
 //                         bandwidth.
+//   layer_gpu/N=.../layout=...  the same in one layout (cuda_layout: block, cluster, grid),
+//                         side by side for the small layers.
 //   layer_copy_bandwidth  that bandwidth: cudaMemcpy device to device of 1 GiB (read + write).
 //   layer_ensemble_gpu    1000 independent small layers (L/100, p_initial 100 ... 200 atm, K0
 //                         0.5e-4 ... 2e-4) in one launch, one thread block each.
@@ -29,13 +31,18 @@ namespace bubbly {
 
 namespace {
 
+/// The layouts a benchmark's second argument names (the scene's cuda_layout).
+constexpr const char* layouts[] = {"auto", "block", "cluster", "grid"};
+
 /// The seed layer with bubbles at the seed spacing, n particles, on the device.
-std::string seed_layer_scene(long n, double spacing, double p_initial, double K0) {
+std::string seed_layer_scene(long n, double spacing, double p_initial, double K0,
+                             const char* layout = "auto") {
   return fmt::format(R"(
 kind = "sph"
 t_end = 1.0
 dt_out = 1.0
 backend = "cuda"
+cuda_layout = "{}"
 [sph]
 length = {:.17g}
 spacing = {:.17g}
@@ -48,7 +55,7 @@ K0 = {:.17g}
 integrator = "dopri5"
 rtol = 1e-6
 )",
-                     static_cast<double>(n) * spacing, spacing, p_initial, K0);
+                     layout, static_cast<double>(n) * spacing, spacing, p_initial, K0);
 }
 
 double copy_bandwidth() {
@@ -61,7 +68,8 @@ void layer_gpu(benchmark::State& state) {
   const Registry registry = builtin_registry();
   try {
     const Scene scene =
-        Scene::parse(seed_layer_scene(n, 5e-5, 1.519875e7, 1e-4), "bench", {}, registry.modules());
+        Scene::parse(seed_layer_scene(n, 5e-5, 1.519875e7, 1e-4, layouts[state.range(1)]), "bench",
+                     {}, registry.modules());
     ParticleSimulation sim(scene);
     // Steps per iteration: the device returns to the host once per call (run_quiet), so a
     // call holds enough steps to be timed against its launch.
@@ -78,6 +86,8 @@ void layer_gpu(benchmark::State& state) {
     const double particle_steps = static_cast<double>(done) * static_cast<double>(n);
     const double bandwidth = copy_bandwidth();
     state.counters["particles"] = static_cast<double>(n);
+    for (const auto& [name, value] : sim.counters())
+      if (name == "gpu_blocks" || name == "gpu_threads_per_block") state.counters[name] = value;
     state.counters["particle_steps_per_s"] =
         benchmark::Counter(particle_steps, benchmark::Counter::kIsRate);
     state.counters["kernel_particle_steps_per_s"] = device > 0.0 ? particle_steps / device : 0.0;
@@ -149,14 +159,24 @@ int register_layer_benchmarks() {
   benchmark::RegisterBenchmark("layer_copy_bandwidth", layer_copy_bandwidth)->Iterations(1);
   for (long n : {1000L, 10000L, 100000L, 1000000L, 10000000L})
     benchmark::RegisterBenchmark(fmt::format("layer_gpu/N={}", n).c_str(), layer_gpu)
-        ->Arg(n)
+        ->Args({n, 0})
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime();
+  // The small layers in each layout, side by side (auto above picks cluster at 1e3, grid at
+  // 1e4: more than a cluster holds).
+  for (long n : {1000L, 10000L})
+    for (long layout = 1; layout < 4; ++layout)
+      if (!(n > 8192 && layout == 2))
+        benchmark::RegisterBenchmark(
+            fmt::format("layer_gpu/N={}/layout={}", n, layouts[layout]).c_str(), layer_gpu)
+            ->Args({n, layout})
+            ->Unit(benchmark::kMillisecond)
+            ->UseRealTime();
   benchmark::RegisterBenchmark("layer_ensemble_gpu/scenes=1000/steps=1000", layer_ensemble_gpu)
       ->Args({1000, 1000})
       ->Unit(benchmark::kMillisecond)
       ->UseRealTime();
-  return 7;
+  return 12;
 }
 
 }  // namespace bubbly

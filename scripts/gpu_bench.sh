@@ -8,9 +8,10 @@
 #   ode_gpu.json            the bubble batch, 1e3 ... 1e7 systems (dopri5, rosenbrock at 1e-6)
 #   layer_gpu.json          the coupled step resident on the device, N = 1e3 ... 1e7, with the
 #                           copy bandwidth and the memory floor; the ensemble of 1000 layers
-#   seed_{cuda,cuda_lie,cpu2,cpuall}.json  the seed scene to SEED_T_END (default 0.2 ms) on
-#                           the GPU (Strang and Lie splitting), on 2 CPU cores (taskset -c 0,1),
-#                           on all cores
+#   seed_{cuda,cuda_block,cuda_lie,cpu2,cpuall}.json  the seed scene to SEED_T_END (default
+#                           0.2 ms) on the GPU (the default layout, one block; Strang and Lie
+#                           splitting), on 2 CPU cores (taskset -c 0,1), on all cores;
+#                           seed_cuda_{cluster,block}_timed.json with the phase times
 #   ode_cpu1.json           CVODE and dopri5 on one CPU core at 1e-6 in R (the 1000x target)
 #   study.csv               cases/studies/seed_tradeoff_gpu.toml: the recommended points on the GPU
 #   seed_cuda_10ms.json     the seed scene to 10 ms on the GPU, with what time is left
@@ -84,6 +85,11 @@ seed() {  # name, seconds, launcher ("" or a taskset prefix), then extra --set a
   echo "seed $name: $(grep -E '"(status|steps|wall_seconds)"' "$out/seed_$name.json" | tr -d '\n ')"
 }
 seed cuda 60 "" --set backend=cuda
+# The layouts side by side (auto is a cluster at the seed's 1000 particles), and where a
+# step's time goes in each (gpu/README.md: BUBBLY_GPU_PHASE_TIMES).
+seed cuda_block 60 "" --set backend=cuda --set cuda_layout=block
+BUBBLY_GPU_PHASE_TIMES=1 seed cuda_cluster_timed 60 "" --set backend=cuda --set cuda_layout=cluster
+BUBBLY_GPU_PHASE_TIMES=1 seed cuda_block_timed 60 "" --set backend=cuda --set cuda_layout=block
 # One bubble step per step instead of two half steps: the seed's GPU step is bound by them.
 seed cuda_lie 60 "" --set backend=cuda --set sph.splitting=lie
 seed cpu2 120 "taskset -c 0,1" --set threads=2
