@@ -178,7 +178,12 @@ struct ClusterExec : DeviceCounters {
     return blockIdx.x * static_cast<long>(blockDim.x) + threadIdx.x;
   }
   __device__ static long stride() { return static_cast<long>(gridDim.x) * blockDim.x; }
-  __device__ static bool is_lead() { return blockIdx.x == 0 && threadIdx.x == 0; }
+  /// The last thread of the last block: where the cluster has more threads than particles it
+  /// has none of its own, so the one-thread work (the wall list's count, the boundary sums)
+  /// does not lengthen the phase of particle 0, which also sweeps the wall's images.
+  __device__ static bool is_lead() {
+    return blockIdx.x == gridDim.x - 1 && threadIdx.x == blockDim.x - 1;
+  }
 
   /// The largest of each of K values over every thread of the cluster, for one barrier: each
   /// warp's maxima (shuffles) are written into every block's shared memory, lane r writing
