@@ -422,6 +422,7 @@ void RunOutput::write_summary(const RunSummary& r) {
   for (const auto& [name, value] : sums) j["final"][name] = value;
   Sums counters;
   for (const auto* m : modules_) m->counters(counters);
+  for (const auto& source : counter_sources_) source(counters);
   for (const auto& [name, value] : counters) j["counters"][name] = value;
   write_file_atomically((fs::path(dir_) / "summary.json").string(), j.dump(2) + "\n");
 }

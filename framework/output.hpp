@@ -4,8 +4,10 @@
 // every finished snapshot readable), snapshots.xdmf, probes.csv, summary.json and the resolved
 // scene.toml.
 #include <cstdio>
+#include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "framework/checkpoint.hpp"
@@ -53,6 +55,11 @@ class RunOutput final : public Observer {
   /// that state's).
   void write_checkpoint(const SchedulerState& state);
   void write_summary(const RunSummary& r);
+  /// Counters of what is not a module (the resident layer's launch and phase times), added
+  /// after the modules' in summary.json.
+  void add_counters(std::function<void(Sums&)> source) {
+    counter_sources_.push_back(std::move(source));
+  }
   const std::string& dir() const { return dir_; }
 
  private:
@@ -64,6 +71,7 @@ class RunOutput final : public Observer {
   const Scene& scene_;
   const ParticleStore& store_;
   std::vector<const Module*> modules_;
+  std::vector<std::function<void(Sums&)>> counter_sources_;
   std::vector<std::size_t> probes_;
   int dim_;
   std::FILE* probes_file_ = nullptr;

@@ -166,12 +166,21 @@ void ParticleSimulation::run_quiet(long max_steps, Observer* observer) {
 
 std::unique_ptr<RunOutput> ParticleSimulation::make_output(const std::string& out_dir,
                                                            bool progress) const {
-  return std::make_unique<RunOutput>(out_dir, scene_, store_, modules(), probes_,
-                                     settings_.dimension, progress);
+  auto out = std::make_unique<RunOutput>(out_dir, scene_, store_, modules(), probes_,
+                                         settings_.dimension, progress);
+  add_layer_counters(*out);
+  return out;
+}
+
+void ParticleSimulation::add_layer_counters(RunOutput& output) const {
+  output.add_counters([this](Sums& s) {
+    if (resident_) resident_->counters(s);
+  });
 }
 
 RunSummary ParticleSimulation::run(const std::string& out_dir, bool progress) {
   RunOutput output(out_dir, scene_, store_, modules(), probes_, settings_.dimension, progress);
+  add_layer_counters(output);
   return run_to_output(scheduler_, output);
 }
 
@@ -179,6 +188,7 @@ RunSummary ParticleSimulation::restart(const std::string& dir, bool progress) {
   const CheckpointReader in = read_run_checkpoint(dir);
   const SchedulerState state = restore(in);
   RunOutput output(dir, scene_, store_, modules(), probes_, settings_.dimension, progress, &in);
+  add_layer_counters(output);
   return run_to_output(scheduler_, output, &state);
 }
 

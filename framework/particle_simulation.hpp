@@ -60,6 +60,8 @@ class ParticleSimulation final : public Simulation {
   std::vector<const Module*> modules() const;
   std::vector<Module*> mutable_modules();
   std::vector<Operator*> operators() const;
+  /// The resident layer's counters (launch, phase times) into the output's summary.json.
+  void add_layer_counters(RunOutput& output) const;
   void make_resident(ResidentLayer::Where where, bool fused_multiply_add = true,
                      bool own_device = true);
   friend class LayerEnsemble;
