@@ -153,12 +153,12 @@ struct BlockExec : DeviceCounters {
   }
 };
 
-/// Warps a cluster reduction takes: 16 blocks of 512 threads.
-inline constexpr int cluster_max_warps = 256;
+/// Warps a cluster reduction takes: 16 blocks of 128 threads.
+inline constexpr int cluster_max_warps = 64;
 /// Doubles of shared memory a cluster reduction needs: two halves of 2 x cluster_max_warps.
 inline constexpr int cluster_reduction_doubles = 4 * cluster_max_warps;
 
-/// One cluster is the whole grid (blocks of a multiple of 32 threads, at most 512); the kernel
+/// One cluster is the whole grid (at most cluster_max_warps warps in all); the kernel
 /// syncs the cluster before its first phase (no block writes into the shared memory of one
 /// not yet running) and after its last (none leaves while another may still write into its).
 struct ClusterExec : DeviceCounters {

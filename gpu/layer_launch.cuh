@@ -53,8 +53,11 @@ __global__ void __launch_bounds__(layer_block_size)
   layer_synchronise(ex, models[0], arrays[0], stale);
 }
 
+static_assert(cluster_max_blocks * cluster_block_size / 32 <= cluster_max_warps,
+              "a cluster's warps must fit ClusterExec's reduction");
+
 template <class Variant, class Method, class Kernel, class Medium>
-__global__ void __launch_bounds__(layer_block_size)
+__global__ void __launch_bounds__(cluster_block_size)
     run_layer_cluster_kernel(const LayerModel<Kernel, Medium>* __restrict__ models,
                              const LayerArrays* __restrict__ arrays, double target, double t_stop,
                              long max_steps, StepRule rule) {
@@ -67,7 +70,7 @@ __global__ void __launch_bounds__(layer_block_size)
 }
 
 template <class Variant, class Kernel, class Medium>
-__global__ void __launch_bounds__(layer_block_size)
+__global__ void __launch_bounds__(cluster_block_size)
     synchronise_layer_cluster_kernel(const LayerModel<Kernel, Medium>* __restrict__ models,
                                      const LayerArrays* __restrict__ arrays, bool stale) {
   __shared__ double shared[cluster_reduction_doubles];

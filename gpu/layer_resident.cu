@@ -95,15 +95,12 @@ template <class Kernel>
 void DeviceLayers<Kernel>::Impl::find_shape(ode::Method method) {
   if (!cluster() || shape.blocks != 0) return;
   const long n = models[0].n;
-  // A warp per SM sub-partition (128 threads) and a thread per particle where 16 blocks
-  // allow it; else larger blocks. Fewer blocks where the device takes no cluster this large.
-  const long preferred = (n + 127) / 128;
+  // A particle per thread where 16 blocks allow it, the fewest blocks that do; fewer where
+  // the device takes no cluster this large.
+  const long preferred = (n + cluster_block_size - 1) / cluster_block_size;
   auto blocks = static_cast<unsigned>(std::clamp<long>(preferred, 2, cluster_max_blocks));
   for (; blocks >= 2; blocks /= 2) {
-    const long per_block = (n + blocks - 1) / blocks;
-    const auto threads = static_cast<unsigned>(32 * ((per_block + 31) / 32));
-    if (threads > static_cast<unsigned>(layer_block_size)) break;
-    const detail::ClusterShape candidate{blocks, threads};
+    const detail::ClusterShape candidate{blocks, static_cast<unsigned>(cluster_block_size)};
     bool fits = false;
     check(
         fma ? detail::cluster_shape_fits<detail::FusedMultiplyAdd, Kernel>(method, candidate, fits)

@@ -23,10 +23,14 @@
 
 namespace bubbly::gpu {
 
-/// Threads per block (at most; a cluster's blocks may be smaller): a power of two.
+/// Threads per block of the block and grid layouts: a power of two.
 inline constexpr int layer_block_size = 512;
 /// Blocks of a cluster: 16 is the most an H100 / H200 takes (a non-portable size).
 inline constexpr int cluster_max_blocks = 16;
+/// Threads per block of a cluster: a warp per SM sub-partition, and the kernel's
+/// __launch_bounds__, which lets it keep up to 255 registers a thread (the 512-thread kernels
+/// get 128, and spill).
+inline constexpr int cluster_block_size = 128;
 /// A single layer of more particles than this runs on a cooperative grid (GridExec: as many
 /// blocks as fit on the device, grid-wide syncs between phases), by default.
 inline constexpr long grid_threshold = cluster_max_blocks * layer_block_size;
@@ -35,8 +39,8 @@ inline constexpr long cluster_threshold = 256;
 
 /// How a single layer is laid out on the device (an ensemble's layers take one block each):
 ///   block    one thread block (one SM), __syncthreads() between phases (BlockExec);
-///   cluster  a thread-block cluster of up to 16 blocks on as many SMs, each thread one
-///            particle where it can (blocks of 128 threads, then larger), the hardware's
+///   cluster  a thread-block cluster of up to 16 blocks of 128 threads on as many SMs (a
+///            particle per thread up to 2048 particles, more per thread above), the hardware's
 ///            cluster barrier between phases, reductions in distributed shared memory
 ///            (ClusterExec; sm_90), at most grid_threshold particles;
 ///   grid     a cooperative grid of as many blocks as are resident, grid-wide syncs (GridExec);
