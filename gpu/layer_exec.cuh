@@ -153,6 +153,39 @@ struct BlockExec : DeviceCounters {
   }
 };
 
+/// What the cluster and the grid executors share: the items strided over every thread of the
+/// launch, and the one-thread work on Derived::is_lead(); each operation but lead ends in
+/// Derived's sync().
+template <class Derived>
+struct MultiBlockExec : DeviceCounters {
+  __device__ static long first() {
+    return blockIdx.x * static_cast<long>(blockDim.x) + threadIdx.x;
+  }
+  __device__ static long stride() { return static_cast<long>(gridDim.x) * blockDim.x; }
+
+  template <class F>
+  __device__ void for_each(long n, F&& f) {
+    for (long i = first(); i < n; i += stride()) f(i);
+    self().sync();
+  }
+  template <class F>
+  __device__ void serial(F&& f) {
+    if (Derived::is_lead()) f();
+    self().sync();
+  }
+  template <class F>
+  __device__ void lead(F&& f) {
+    if (Derived::is_lead()) f();
+  }
+  __device__ void flush(unsigned long long* totals) {
+    add_counts(totals);
+    self().sync();
+  }
+
+ private:
+  __device__ Derived& self() { return static_cast<Derived&>(*this); }
+};
+
 /// Warps a cluster reduction takes: 16 blocks of 128 threads.
 inline constexpr int cluster_max_warps = 64;
 /// Doubles of shared memory a cluster reduction needs: two halves of 2 x cluster_max_warps.
@@ -161,7 +194,7 @@ inline constexpr int cluster_reduction_doubles = 4 * cluster_max_warps;
 /// One cluster is the whole grid (at most cluster_max_warps warps in all); the kernel
 /// syncs the cluster before its first phase (no block writes into the shared memory of one
 /// not yet running) and after its last (none leaves while another may still write into its).
-struct ClusterExec : DeviceCounters {
+struct ClusterExec : MultiBlockExec<ClusterExec> {
   double* shared;  ///< cluster_reduction_doubles of shared memory
   int parity = 0;  ///< the half of `shared` of the next reduction, as in block_max
 
@@ -174,10 +207,6 @@ struct ClusterExec : DeviceCounters {
     barrier();
     tick();
   }
-  __device__ static long first() {
-    return blockIdx.x * static_cast<long>(blockDim.x) + threadIdx.x;
-  }
-  __device__ static long stride() { return static_cast<long>(gridDim.x) * blockDim.x; }
   /// The last thread of the last block: where the cluster has more threads than particles it
   /// has none of its own, so the one-thread work (the wall list's count, the boundary sums)
   /// does not lengthen the phase of particle 0, which also sweeps the wall's images.
@@ -222,11 +251,6 @@ struct ClusterExec : DeviceCounters {
   }
 
   template <class F>
-  __device__ void for_each(long n, F&& f) {
-    for (long i = first(); i < n; i += stride()) f(i);
-    sync();
-  }
-  template <class F>
   __device__ bool any(long n, F&& f) {
     bool r = false;
     for (long i = first(); i < n; i += stride()) r = f(i) || r;
@@ -247,19 +271,6 @@ struct ClusterExec : DeviceCounters {
     combine(m);
     return {m[0], m[1]};
   }
-  template <class F>
-  __device__ void serial(F&& f) {
-    if (is_lead()) f();
-    sync();
-  }
-  template <class F>
-  __device__ void lead(F&& f) {
-    if (is_lead()) f();
-  }
-  __device__ void flush(unsigned long long* totals) {
-    add_counts(totals);
-    sync();
-  }
 };
 
 /// A double as an unsigned key in the same order (non-NaN values): a max over keys by
@@ -275,7 +286,7 @@ __device__ inline double from_ordered_key(unsigned long long k) {
 
 /// The block size as for BlockExec; `slots` are grid_reduction_slots zeroed words of global
 /// memory.
-struct GridExec : DeviceCounters {
+struct GridExec : MultiBlockExec<GridExec> {
   double* shared;  ///< block_reduction_doubles of shared memory
   unsigned long long* slots;
   int turn = 0;    ///< the pair of slots of the next reduction, 0 1 2 0 ... (every thread)
@@ -287,10 +298,6 @@ struct GridExec : DeviceCounters {
     cooperative_groups::this_grid().sync();
     tick();
   }
-  __device__ static long first() {
-    return blockIdx.x * static_cast<long>(blockDim.x) + threadIdx.x;
-  }
-  __device__ static long stride() { return static_cast<long>(gridDim.x) * blockDim.x; }
   __device__ static bool is_lead() { return blockIdx.x == 0 && threadIdx.x == 0; }
 
   /// The two words of the next reduction, of three such pairs in turn; the pair after it is
@@ -317,11 +324,6 @@ struct GridExec : DeviceCounters {
     b = static_cast<volatile unsigned long long*>(slot)[1];
   }
   template <class F>
-  __device__ void for_each(long n, F&& f) {
-    for (long i = first(); i < n; i += stride()) f(i);
-    sync();
-  }
-  template <class F>
   __device__ bool any(long n, F&& f) {
     int r = 0;
     for (long i = first(); i < n; i += stride()) r |= f(i) ? 1 : 0;
@@ -338,19 +340,6 @@ struct GridExec : DeviceCounters {
     unsigned long long a = ordered_key(m.a), b = ordered_key(m.b);
     combine(a, b);
     return {from_ordered_key(a), from_ordered_key(b)};
-  }
-  template <class F>
-  __device__ void serial(F&& f) {
-    if (is_lead()) f();
-    sync();
-  }
-  template <class F>
-  __device__ void lead(F&& f) {
-    if (is_lead()) f();
-  }
-  __device__ void flush(unsigned long long* totals) {
-    add_counts(totals);
-    sync();
   }
 };
 
