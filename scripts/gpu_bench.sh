@@ -56,8 +56,9 @@ part() {  # seconds, name, command...
     "$bin/test_gpu_ode" "gpu: fixed steps agree with the CPU batch to round-off"
   part 120 "memcheck test_gpu_sph" "$sanitizer" --tool memcheck --error-exitcode 9 \
     "$bin/test_gpu_sph" "gpu sph: backend = cuda runs the resident layer"
-  # Verlet, the cooperative grid, the ensemble (Catch's filter splits at commas: wildcards).
-  for t in "*Verlet steps*" "*cooperative grid*" "*ensemble of layers*"; do
+  # Verlet, the cooperative grid, the ensemble, the three layouts (Catch's filter splits at
+  # commas: wildcards).
+  for t in "*Verlet steps*" "*cooperative grid*" "*ensemble of layers*" "*same steps to the bit*"; do
     part 60 "memcheck test_gpu_sph $t" "$sanitizer" --tool memcheck --error-exitcode 9 \
       "$bin/test_gpu_sph" "$t"
   done
