@@ -53,11 +53,9 @@ struct ResidentLayer::Engine {
   virtual void run_to(double target, double t_stop, long max_steps, const StepRule& rule,
                       Clock& clock) = 0;
   virtual void synchronise() = 0;
+  /// The device's launch and phase times (ResidentLayer::counters).
+  virtual void counters(Sums& out) const = 0;
   double seconds = 0.0;
-  unsigned blocks = 0, threads = 0;  ///< the device's launch (0: on the host, or an ensemble)
-  /// The scalars' phase cycles and steps, where the device timed its phases.
-  std::vector<double> phase_cycles;
-  long timed_steps = 0;
 };
 
 namespace {
@@ -153,14 +151,7 @@ class EngineFor final : public ResidentLayer::Engine {
         device_->upload_scalars(0, scalars_);
         device_->run_to(method_, target, t_stop, max_steps, rule);
         seconds += device_->last_run_seconds();
-        blocks = device_->launch_blocks();
-        threads = device_->launch_threads();
         device_->download(0, host_, false, events_);
-        if (scalars_.time_phases) {
-          phase_cycles.assign(scalars_.phase_cycles,
-                              scalars_.phase_cycles + gpu::layer_phase_slots);
-          timed_steps = scalars_.steps - first_timed_step_;
-        }
 #endif
       }
       report();
@@ -168,6 +159,25 @@ class EngineFor final : public ResidentLayer::Engine {
     if (scalars_.steps != clock.steps) stale_ = true;
     clock = {scalars_.t, scalars_.last_dt, scalars_.steps};
     if (scalars_.failure != gpu::failure_none) fail();
+  }
+
+  void counters(Sums& out) const override {
+#ifdef BUBBLY_HAVE_CUDA
+    if (!device_ || device_->launch_blocks() == 0) return;
+    out.emplace_back("gpu_blocks", static_cast<double>(device_->launch_blocks()));
+    out.emplace_back("gpu_threads_per_block", static_cast<double>(device_->launch_threads()));
+    // Per step of this process's launches (a restart's earlier steps are not counted); the
+    // cycles are the scalars' as the last download brought them back.
+    const long steps = scalars_.steps - first_timed_step_;
+    if (!scalars_.time_phases || steps <= 0) return;
+    for (int k = 0; k < gpu::layer_phase_slots; ++k)
+      if (scalars_.phase_cycles[k] > 0)
+        out.emplace_back(
+            fmt::format("gpu_barrier_{:02}_cycles_per_step", k),
+            static_cast<double>(scalars_.phase_cycles[k]) / static_cast<double>(steps));
+#else
+    (void)out;
+#endif
   }
 
   // --- for an ensemble, whose device holds every member's arrays ---------------------------
@@ -419,16 +429,7 @@ void ResidentLayer::synchronise() { engine_->synchronise(); }
 
 double ResidentLayer::run_seconds() const { return engine_->seconds; }
 
-void ResidentLayer::counters(Sums& out) const {
-  if (engine_->blocks == 0) return;
-  out.emplace_back("gpu_blocks", static_cast<double>(engine_->blocks));
-  out.emplace_back("gpu_threads_per_block", static_cast<double>(engine_->threads));
-  // Per step of this process's launches (a restart's earlier steps are not counted).
-  for (std::size_t k = 0; k < engine_->phase_cycles.size() && engine_->timed_steps > 0; ++k)
-    if (engine_->phase_cycles[k] > 0)
-      out.emplace_back(fmt::format("gpu_barrier_{:02}_cycles_per_step", k),
-                       engine_->phase_cycles[k] / static_cast<double>(engine_->timed_steps));
-}
+void ResidentLayer::counters(Sums& out) const { engine_->counters(out); }
 
 // --- LayerEnsemble ------------------------------------------------------------------------
 

@@ -81,9 +81,10 @@ LayerLayout resolve_layout(const std::vector<Model>& models, LayerLayout wanted)
   }
   const long n = models[0].n;
   if (wanted == LayerLayout::cluster && n > grid_threshold)
-    throw std::invalid_argument("a cluster holds at most " + std::to_string(grid_threshold) +
-                                " particles (16 blocks of 512 threads); this layer has " +
-                                std::to_string(n));
+    throw std::invalid_argument(
+        "a cluster holds at most " + std::to_string(grid_threshold) +
+        " particles (16 blocks of 128 threads, 4 particles a thread); this layer has " +
+        std::to_string(n));
   if (wanted != LayerLayout::automatic) return wanted;
   if (n > grid_threshold) return LayerLayout::grid;
   return n < cluster_threshold ? LayerLayout::block : LayerLayout::cluster;
@@ -113,8 +114,8 @@ void DeviceLayers<Kernel>::Impl::find_shape(ode::Method method) {
     }
   }
   if (chosen)
-    throw std::runtime_error("no thread-block cluster of " + std::to_string(n) +
-                             " threads fits on this device (cuda_layout = \"cluster\")");
+    throw std::runtime_error("no thread-block cluster for " + std::to_string(n) +
+                             " particles fits on this device (cuda_layout = \"cluster\")");
   layout = LayerLayout::block;
 }
 
@@ -316,11 +317,6 @@ void DeviceLayers<Kernel>::synchronise(bool stale) {
 template <class Kernel>
 double DeviceLayers<Kernel>::last_run_seconds() const {
   return d_->last_run;
-}
-
-template <class Kernel>
-LayerLayout DeviceLayers<Kernel>::layout() const {
-  return d_->layout;
 }
 
 template <class Kernel>

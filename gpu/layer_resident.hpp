@@ -84,10 +84,9 @@ class DeviceLayers {
   void synchronise(bool stale = true);
   /// Device time of the last run_to, s (CUDA events).
   double last_run_seconds() const;
-  /// The layout the layers run in (automatic resolved; a cluster's shape is found at the
-  /// first run_to, for its method's kernel, and where none fits an automatic layout becomes
-  /// a block), and the blocks and threads per block of the last run_to (0 before).
-  LayerLayout layout() const;
+  /// The blocks and threads per block of the last run_to (0 before): the layout's launch
+  /// (a cluster's shape is found at the first run_to, for its method's kernel, and where none
+  /// fits an automatic layout becomes a block).
   unsigned launch_blocks() const;
   unsigned launch_threads() const;
 
