@@ -89,7 +89,7 @@ struct IkwParticleSystem {
   BUBBLY_HD double concentration(double R) const { return k_coef * R * R * R; }
   BUBBLY_HD double liquid_density(double R) const { return rho / (1.0 - concentration(R)); }
   BUBBLY_HD double pressure(double R) const { return tait_pressure(tait, liquid_density(R)); }
-  BUBBLY_HD double gas_pressure(double R) const { return polytropic_gas_pressure(gas, R); }
+  BUBBLY_HD double gas_pressure(double R) const { return folded_gas_pressure(R); }
 
   /// (rho_l/rho0)^n from 1/(1 - K): tait_pressure's power with the folded constants.
   BUBBLY_HD double tait_power(double inv_one_minus_K, int extra) const {
@@ -99,8 +99,9 @@ struct IkwParticleSystem {
                : std::pow(ratio, tait.n - extra);
   }
 
-  /// p_g at radius R with the folded constants. exp(log) rather than pow: 8% less time per
-  /// step in bench ode, 1e-15 relative difference.
+  /// p_g at radius R (polytropic_gas_pressure) with the folded constants. exp(log) rather than
+  /// pow: 8% less time per step in bench ode, 1e-15 relative difference; on the GPU pow is a
+  /// call of its own (the accurate pow), which the closure and the ring rate paid every step.
   BUBBLY_HD double folded_gas_pressure(double R) const {
     return gas_coef * std::exp(gas_exponent * std::log(R));
   }
@@ -136,7 +137,7 @@ struct IkwParticleSystem {
     const double rho_l = rho / one_minus_K;
     const double p = tait_pressure(tait, rho_l);
     const double c2 = tait.c0 * tait.c0 * tait_power(1.0 / one_minus_K, 1);  // dp/drho_l
-    const double p_g = polytropic_gas_pressure(gas, R);
+    const double p_g = folded_gas_pressure(R);
     const double p_B = bubble_wall_pressure(wall, p_g, R, Rdot);
     const double A_over_rho_l = (p_B - p) / rho_l;
     const double a = (A_over_rho_l - 1.5 * Rdot * Rdot) / R;

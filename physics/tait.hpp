@@ -85,6 +85,20 @@ BUBBLY_HD inline double tait_density(const Tait& t, double p) {
   return t.rho0 * std::pow(1.0 + (p - t.p_ref) / t.B, 1.0 / t.n);
 }
 
+/// The liquid at pressure p: its density and the square of its sound speed. With
+/// X = 1 + (p - p_ref)/B, rho_l = rho0 X^(1/n) and c_l^2 = c0^2 (rho_l/rho0)^(n-1) = c0^2 X /
+/// X^(1/n): one log and one exp, where tait_density and tait_sound_speed take a pow, a power and a
+/// sqrt (an equilibrium iteration asks for both at every step of its Newton iteration).
+struct TaitLiquid {
+  double rho_l, c2;
+};
+
+BUBBLY_HD inline TaitLiquid tait_liquid_at_pressure(const Tait& t, double p) {
+  const double X = 1.0 + (p - t.p_ref) / t.B;
+  const double root = std::exp(std::log(X) / t.n);
+  return {t.rho0 * root, t.c0 * t.c0 * X / root};
+}
+
 /// Specific elastic energy of the liquid relative to a constant outside pressure p_out:
 /// e(rho) = integral of (p(rho') - p_out) / rho'^2 d rho' from rho0 to rho, J/kg (closed form
 /// of the Tait law). With p_out = p_ambient, the sum of m e over particles plus the kinetic

@@ -27,7 +27,8 @@ struct VoidGas {
 };
 
 BUBBLY_HD inline double void_gas_pressure(const VoidGas& g, double K, double rho) {
-  return g.p_g0 * std::pow(g.K0 * rho / (g.rho1 * K), g.gamma);
+  // exp(log) rather than pow, which on the GPU is a call of its own.
+  return g.p_g0 * std::exp(g.gamma * std::log(g.K0 * rho / (g.rho1 * K)));
 }
 
 /// The rate of K of a particle in 1D from its own cell, the stretch of line between its
@@ -61,13 +62,16 @@ struct FoamState {
 BUBBLY_HD inline FoamState foam_equilibrium(const Tait& t, const VoidGas& g, double rho,
                                             double p_start) {
   const double a = g.K0 / g.rho1, inv_gamma = 1.0 / g.gamma, v = 1.0 / rho;
+  const double log_p_g0 = std::log(g.p_g0);
+  // The gas's volume per unit mass, a (p_g0/p)^(1/gamma), at s = log p.
+  auto gas_volume = [&](double s) { return a * std::exp(inv_gamma * (log_p_g0 - s)); };
   // f(s) = 1/rho_l(p) + a (p_g0/p)^(1/gamma) - v with s = log p, decreasing in s.
   auto f = [&](double s, double& dfds) {
     const double p = std::exp(s);
-    const double rho_l = tait_density(t, p), c_l = tait_sound_speed(t, rho_l);
-    const double gas = a * std::pow(g.p_g0 / p, inv_gamma);
-    dfds = -p / (rho_l * rho_l * c_l * c_l) - inv_gamma * gas;
-    return 1.0 / rho_l + gas - v;
+    const TaitLiquid l = tait_liquid_at_pressure(t, p);
+    const double gas = gas_volume(s);
+    dfds = -p / (l.rho_l * l.rho_l * l.c2) - inv_gamma * gas;
+    return 1.0 / l.rho_l + gas - v;
   };
   // The liquid's tension limit p_ref - B < 0 is never reached: p > 0 throughout.
   double lo = std::log(1e-6), hi = std::log(1e12);
@@ -87,8 +91,7 @@ BUBBLY_HD inline FoamState foam_equilibrium(const Tait& t, const VoidGas& g, dou
     }
     s = next;
   }
-  const double p = std::exp(s);
-  return {p, rho * a * std::pow(g.p_g0 / p, inv_gamma)};
+  return {std::exp(s), rho * gas_volume(s)};
 }
 
 /// Stage 3 laws: after the particle has lost its last neighbour, K grows "by inertia" from K3
