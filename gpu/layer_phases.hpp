@@ -576,7 +576,7 @@ BUBBLY_HD inline void layer_add_impulses(LayerScalars& s, double dt) {
 /// rho), the momentum sweep at the midpoint with the velocity predicted by the last kick's
 /// acceleration, kick dt, drift dt/2 of x, the continuity sweep at the end, drift dt/2 of rho;
 /// after(i) as in layer_hydro. Two cell lists and two sweeps a step against the
-/// predictor-corrector's one of each: 11 barriers instead of 8, for a step that can be 3.3
+/// predictor-corrector's one of each: 10 barriers instead of 7, for a step that can be 3.3
 /// times longer (cfl 1 against 0.3) at about the same error (docs/speed-accuracy.md).
 template <class Exec, class Kernel, class Medium, class After>
 BUBBLY_HD void layer_hydro_verlet(Exec& ex, const LayerModel<Kernel, Medium>& M,
@@ -648,45 +648,66 @@ BUBBLY_HD void layer_hydro(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
 /// closure at the end state, stage 1 -> 2, the rate of K and its filter, stage 2 <-> 3.
 /// Returns the bubbles' ring rate at the end state (bubble_ring_rate, the largest over the
 /// stage-1 particles; 0 without the bound), for the next step's bound.
+///
+/// The CPU takes these as three loops over the particles; here the first pass also finishes
+/// every particle that is not in stage 2 after 1 -> 2 (its stage 3 -> 2 test and its ring rate
+/// read its own state alone), so a step without foam takes one barrier for them all. Only the
+/// stage-2 particles wait for the second pass: their rate of K needs every particle's end
+/// position (the cell between its nearest neighbours), and they are finished in the pass that
+/// computes it. A particle that came back to stage 2 in the first pass is marked (entered = 2)
+/// so that the second does not finish it twice; its filter starts at the next step, as on the
+/// CPU, where it was not in stage 2 when the loop came to it.
 template <class Exec, class Kernel, class Medium>
 BUBBLY_HD double layer_finish_gas(Exec& ex, const LayerModel<Kernel, Medium>& M,
                                   const LayerArrays& A, double t, long step) {
   const long n = M.n;
   const double weight = rate_filter_weight(t - A.s->t_last, M.rate_window);
-  const bool foam = ex.any(n, [&](long i) {
+  const MaxPair first = ex.max_pair(n, {0.0, 0.0}, [&](long i) {
+    if (A.entered[i] == 2) A.entered[i] = 1;  // came back at the last step: filter from now
     layer_closure(M, A, i);
     if (leaves_bubbles(A.stage[i], A.K[i], M.K_switch))
       layer_switch_stage(ex, M, A, i, stage_foam, t, step, 0);
-    return A.stage[i] == stage_foam;
+    const double stage = A.stage[i];
+    if (stage == stage_foam) return MaxPair{1.0, 0.0};
+    const double next = neighbour_stage(stage, A.neighbours[i], A.K[i]);
+    if (next != stage) {
+      layer_switch_stage(ex, M, A, i, next, t, step, 1);
+      if (next == stage_foam) A.entered[i] = 2;
+    }
+    return MaxPair{0.0, layer_ring_rate(M, A, i)};
   });
   ex.lead([&] { A.s->t_last = t; });  // read at the next step, after this one's barriers
-  if (foam && !M.continuity_rate) {
-    if (!A.s->by_x_ready) {
-      ex.for_each(n, [&](long i) { A.by_x[i] = static_cast<int>(i); });
-      ex.lead([&] { A.s->by_x_ready = 1; });
-    }
-    detail::transposition_sort(ex, A.by_x, n, [&](int a, int b) { return A.x[a] < A.x[b]; });
-    ex.for_each(n, [&](long k) {
-      const int i = A.by_x[k];
-      if (A.stage[i] != stage_foam) return;
-      const int lo = k > 0 ? A.by_x[k - 1] : i, hi = k + 1 < n ? A.by_x[k + 1] : i;
-      A.rate[i] = cell_rate_between(A.K[i], A.x[i], A.v[i], k > 0, A.x[lo], A.v[lo], k + 1 < n,
-                                    A.x[hi], A.v[hi], true);
-    });
-  }
+  if (!(first.a > 0.0)) return first.b;
   const double rho0 = M.law.medium.tait.rho0;
-  return ex.max(n, 0.0, [&](long i) {
-    const double stage = A.stage[i];
-    if (stage == stage_foam) {
-      const double rate =
-          M.continuity_rate ? continuity_concentration_rate(A.rho[i], A.drho[i], rho0) : A.rate[i];
-      A.Kdot[i] = filtered_rate(A.Kdot[i], rate, weight, A.entered[i] != 0);
-      A.entered[i] = 0;
-    }
-    const double next = neighbour_stage(stage, A.neighbours[i], A.K[i]);
-    if (next != stage) layer_switch_stage(ex, M, A, i, next, t, step, 1);
-    return layer_ring_rate(M, A, i);
+  // A stage-2 particle with its rate of K: the filter, then stage 2 -> 3 if it is alone.
+  auto finish_foam = [&](long i, double rate) {
+    A.Kdot[i] = filtered_rate(A.Kdot[i], rate, weight, A.entered[i] != 0);
+    A.entered[i] = 0;
+    const double next = neighbour_stage(stage_foam, A.neighbours[i], A.K[i]);
+    if (next != stage_foam) layer_switch_stage(ex, M, A, i, next, t, step, 1);
+  };
+  auto in_pass = [&](long i) { return A.stage[i] == stage_foam && A.entered[i] != 2; };
+  if (M.continuity_rate) {
+    ex.for_each(n, [&](long i) {
+      if (in_pass(i)) finish_foam(i, continuity_concentration_rate(A.rho[i], A.drho[i], rho0));
+    });
+    return first.b;
+  }
+  if (!A.s->by_x_ready) {
+    ex.for_each(n, [&](long i) { A.by_x[i] = static_cast<int>(i); });
+    ex.lead([&] { A.s->by_x_ready = 1; });
+  }
+  detail::transposition_sort(ex, A.by_x, n, [&](int a, int b) { return A.x[a] < A.x[b]; });
+  // The cell rates read the neighbours' x and v, which this pass does not change.
+  ex.for_each(n, [&](long k) {
+    const int i = A.by_x[k];
+    if (!in_pass(i)) return;
+    const int lo = k > 0 ? A.by_x[k - 1] : i, hi = k + 1 < n ? A.by_x[k + 1] : i;
+    A.rate[i] = cell_rate_between(A.K[i], A.x[i], A.v[i], k > 0, A.x[lo], A.v[lo], k + 1 < n,
+                                  A.x[hi], A.v[hi], true);
+    finish_foam(i, A.rate[i]);
   });
+  return first.b;
 }
 
 /// The checks of SphHydro::finish_step: the first particle with a bad density, velocity or
@@ -716,10 +737,10 @@ BUBBLY_HD void layer_check(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
 /// another step's events (stopped_for_events: drain it and call again). Strang splitting:
 /// bubbles dt/2, hydrodynamics dt, bubbles dt/2 (Lie: bubbles dt, hydrodynamics dt).
 ///
-/// A step takes 8 barriers (Strang, cell order unchanged, no foam): bubbles dt/2; predictor
+/// A step takes 7 barriers (Strang, cell order unchanged, no foam): bubbles dt/2; predictor
 /// with the extremes of x; cells with the pressure; the pair sweep with the wall; the outer
-/// surface; corrector with bubbles dt/2; closure with stage 1 -> 2; the rate filter and
-/// stage 2 <-> 3 with the next step's ring rate. Verlet takes 11 (layer_hydro_verlet).
+/// surface; corrector with bubbles dt/2; closure with the stage changes and the next step's
+/// ring rate (layer_finish_gas). Verlet takes 10 (layer_hydro_verlet).
 template <class Method, class Exec, class Kernel, class Medium>
 BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
                             double target, double t_stop, long max_steps, StepRule rule) {
