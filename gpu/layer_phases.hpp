@@ -114,7 +114,8 @@ struct LayerArrays {
   // The store's fields.
   double *x, *v, *m, *rho, *p, *c, *R, *Rdot, *h_bubble, *stage, *K, *p_gas, *K3, *t3, *Kdot;
   // The operators' own state and scratch.
-  double *acc, *drho, *pr2, *inv_rho2, *x0, *v0, *rho0, *rate, *near_force, *ambient_acc;
+  double *acc, *drho, *pr2, *inv_rho2, *x0, *v0, *rho0, *rate, *near_force, *ambient_acc,
+      *ambient_power;
   int *neighbours, *cell, *by_cell, *slot, *by_x, *entered, *outer;
   double* bubble_t;    ///< time a failed bubble reached
   int* bubble_status;  ///< its ode::Status
@@ -512,6 +513,9 @@ BUBBLY_HD void layer_sweep(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
         }
         acc += amb[0];
         A.ambient_acc[i] = amb[0];
+        // Its share of the ambient's power at the velocity the sweep saw, which the next
+        // phase changes while the sums are taken.
+        A.ambient_power[i] = A.m[i] * amb[0] * vi;
         A.outer[ex.increment(&A.s->outer_count)] = i;
       }
       A.acc[i] = acc;
@@ -525,8 +529,12 @@ BUBBLY_HD void layer_sweep(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
     return;
   }
   const double mu_max = ex.max(n, 0.0, pair_sums);
-  ex.lead([&] { A.s->mu_max = mu_max; });
-  ex.serial([&] {
+  // The boundary sums by one thread, without a barrier of their own: they read what the sweep
+  // wrote and no later phase changes (the listed particles' masses, ambient accelerations and
+  // power shares, the wall particles' forces), and only this thread reads what they write (the
+  // impulses, layer_add_impulses) before the step's end.
+  ex.lead([&] {
+    A.s->mu_max = mu_max;
     double force = 0.0;
     for (int k = 0; k < A.s->near_count; ++k) force += A.near_force[k];
     A.s->wall_force = force;
@@ -543,9 +551,8 @@ BUBBLY_HD void layer_sweep(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
     double ambient_force = 0.0, power = 0.0;
     for (long k = 0; k < k_outer; ++k) {
       const int i = A.outer[k];
-      const double a = A.ambient_acc[i];
-      power += A.m[i] * a * A.v[i];
-      ambient_force += A.m[i] * a;
+      power += A.ambient_power[i];
+      ambient_force += A.m[i] * A.ambient_acc[i];
     }
     A.s->outer_count = 0;
     A.s->ambient_force = ambient_force;
@@ -576,7 +583,7 @@ BUBBLY_HD inline void layer_add_impulses(LayerScalars& s, double dt) {
 /// rho), the momentum sweep at the midpoint with the velocity predicted by the last kick's
 /// acceleration, kick dt, drift dt/2 of x, the continuity sweep at the end, drift dt/2 of rho;
 /// after(i) as in layer_hydro. Two cell lists and two sweeps a step against the
-/// predictor-corrector's one of each: 10 barriers instead of 7, for a step that can be 3.3
+/// predictor-corrector's one of each: 9 barriers instead of 6, for a step that can be 3.3
 /// times longer (cfl 1 against 0.3) at about the same error (docs/speed-accuracy.md).
 template <class Exec, class Kernel, class Medium, class After>
 BUBBLY_HD void layer_hydro_verlet(Exec& ex, const LayerModel<Kernel, Medium>& M,
@@ -737,10 +744,11 @@ BUBBLY_HD void layer_check(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
 /// another step's events (stopped_for_events: drain it and call again). Strang splitting:
 /// bubbles dt/2, hydrodynamics dt, bubbles dt/2 (Lie: bubbles dt, hydrodynamics dt).
 ///
-/// A step takes 7 barriers (Strang, cell order unchanged, no foam): bubbles dt/2; predictor
-/// with the extremes of x; cells with the pressure; the pair sweep with the wall; the outer
-/// surface; corrector with bubbles dt/2; closure with the stage changes and the next step's
-/// ring rate (layer_finish_gas). Verlet takes 10 (layer_hydro_verlet).
+/// A step takes 6 barriers (Strang, cell order unchanged, no foam): bubbles dt/2; predictor
+/// with the extremes of x; cells with the pressure; the pair sweep with the wall and the outer
+/// surface; corrector with bubbles dt/2 (one thread taking the boundary sums); closure with the
+/// stage changes and the next step's ring rate (layer_finish_gas). Verlet takes 9
+/// (layer_hydro_verlet).
 template <class Method, class Exec, class Kernel, class Medium>
 BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
                             double target, double t_stop, long max_steps, StepRule rule) {

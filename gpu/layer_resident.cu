@@ -27,16 +27,20 @@ template <class Fn>
 void for_each_array(const LayerArrays& h, const LayerArrays& d, Fn&& fn) {
   using DoubleArray = double* LayerArrays::*;
   using IntArray = int* LayerArrays::*;
-  const DoubleArray doubles[] = {
-      &LayerArrays::x,           &LayerArrays::v,       &LayerArrays::m,
-      &LayerArrays::rho,         &LayerArrays::p,       &LayerArrays::c,
-      &LayerArrays::R,           &LayerArrays::Rdot,    &LayerArrays::h_bubble,
-      &LayerArrays::stage,       &LayerArrays::K,       &LayerArrays::p_gas,
-      &LayerArrays::K3,          &LayerArrays::t3,      &LayerArrays::Kdot,
-      &LayerArrays::acc,         &LayerArrays::drho,    &LayerArrays::pr2,
-      &LayerArrays::inv_rho2,    &LayerArrays::x0,      &LayerArrays::v0,
-      &LayerArrays::rho0,        &LayerArrays::rate,    &LayerArrays::near_force,
-      &LayerArrays::ambient_acc, &LayerArrays::bubble_t};
+  const DoubleArray doubles[] = {&LayerArrays::x,           &LayerArrays::v,
+                                 &LayerArrays::m,           &LayerArrays::rho,
+                                 &LayerArrays::p,           &LayerArrays::c,
+                                 &LayerArrays::R,           &LayerArrays::Rdot,
+                                 &LayerArrays::h_bubble,    &LayerArrays::stage,
+                                 &LayerArrays::K,           &LayerArrays::p_gas,
+                                 &LayerArrays::K3,          &LayerArrays::t3,
+                                 &LayerArrays::Kdot,        &LayerArrays::acc,
+                                 &LayerArrays::drho,        &LayerArrays::pr2,
+                                 &LayerArrays::inv_rho2,    &LayerArrays::x0,
+                                 &LayerArrays::v0,          &LayerArrays::rho0,
+                                 &LayerArrays::rate,        &LayerArrays::near_force,
+                                 &LayerArrays::ambient_acc, &LayerArrays::ambient_power,
+                                 &LayerArrays::bubble_t};
   const IntArray ints[] = {&LayerArrays::neighbours,    &LayerArrays::cell, &LayerArrays::by_cell,
                            &LayerArrays::slot,          &LayerArrays::by_x, &LayerArrays::entered,
                            &LayerArrays::bubble_status, &LayerArrays::outer};
@@ -138,11 +142,20 @@ DeviceLayers<Kernel>::DeviceLayers(const std::vector<Model>& models, int device,
     const auto n = static_cast<std::size_t>(m.n);
     LayerArrays a{};
     // Every per-particle array, n entries; then the events and the scalars.
-    double** doubles[] = {&a.x,           &a.v,       &a.m,        &a.rho,   &a.p,    &a.c,
-                          &a.R,           &a.Rdot,    &a.h_bubble, &a.stage, &a.K,    &a.p_gas,
-                          &a.K3,          &a.t3,      &a.Kdot,     &a.acc,   &a.drho, &a.pr2,
-                          &a.inv_rho2,    &a.x0,      &a.v0,       &a.rho0,  &a.rate, &a.near_force,
-                          &a.ambient_acc, &a.bubble_t};
+    double** doubles[] = {&a.x,           &a.v,
+                          &a.m,           &a.rho,
+                          &a.p,           &a.c,
+                          &a.R,           &a.Rdot,
+                          &a.h_bubble,    &a.stage,
+                          &a.K,           &a.p_gas,
+                          &a.K3,          &a.t3,
+                          &a.Kdot,        &a.acc,
+                          &a.drho,        &a.pr2,
+                          &a.inv_rho2,    &a.x0,
+                          &a.v0,          &a.rho0,
+                          &a.rate,        &a.near_force,
+                          &a.ambient_acc, &a.ambient_power,
+                          &a.bubble_t};
     int** ints[] = {&a.neighbours, &a.cell,    &a.by_cell,       &a.slot,
                     &a.by_x,       &a.entered, &a.bubble_status, &a.outer};
     for (double** p : doubles) allocate(*p, n, "cudaMalloc of a particle array");
