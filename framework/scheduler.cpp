@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "framework/errors.hpp"
 #include "solvers/step_rule.hpp"
 
 namespace bubbly {
@@ -82,10 +83,20 @@ void Scheduler::loop(Observer* observer) {
     // The stepper takes the same steps, many at a time: up to the next output time each call.
     while (st_.t < s_.t_end - same_time_ && (s_.max_steps < 0 || st_.steps < s_.max_steps)) {
       Stepper::Clock clock{st_.t, st_.last_dt, st_.steps};
-      stepper_->run_to(next_target(), s_.t_end - same_time_, s_.max_steps, rule, clock);
-      st_.t = clock.t;
-      st_.last_dt = clock.last_dt;
-      st_.steps = clock.steps;
+      const auto adopt = [&] {
+        st_.t = clock.t;
+        st_.last_dt = clock.last_dt;
+        st_.steps = clock.steps;
+      };
+      try {
+        stepper_->run_to(next_target(), s_.t_end - same_time_, s_.max_steps, rule, clock);
+      } catch (const RunFailure&) {
+        // The steps taken before the failure count, as the operators' loop counts them:
+        // summary.json's steps and t_reached are the same whichever takes the steps.
+        adopt();
+        throw;
+      }
+      adopt();
       // A checkpoint only where the output synchronised the fields (every return but the
       // last at max_steps is at an output time).
       if (emit(observer)) observer->step_done(st_);

@@ -58,7 +58,7 @@ class Stepper {
   virtual ~Stepper() = default;
   /// Takes steps from clock.t until one lands on `target`, clock.steps reaches max_steps
   /// (< 0: no limit) or clock.t reaches t_stop; updates the clock. Throws RunFailure as the
-  /// operators' checks would.
+  /// operators' checks would, with the clock at the start of the step that failed.
   virtual void run_to(double target, double t_stop, long max_steps, const StepRule& rule,
                       Clock& clock) = 0;
   /// The fields brought to the end state for output (the operators' synchronise()).

@@ -583,7 +583,7 @@ BUBBLY_HD inline void layer_add_impulses(LayerScalars& s, double dt) {
 /// rho), the momentum sweep at the midpoint with the velocity predicted by the last kick's
 /// acceleration, kick dt, drift dt/2 of x, the continuity sweep at the end, drift dt/2 of rho;
 /// after(i) as in layer_hydro. Two cell lists and two sweeps a step against the
-/// predictor-corrector's one of each: 9 barriers instead of 6, for a step that can be 3.3
+/// predictor-corrector's one of each: 10 barriers instead of 5, for a step that can be 3.3
 /// times longer (cfl 1 against 0.3) at about the same error (docs/speed-accuracy.md).
 template <class Exec, class Kernel, class Medium, class After>
 BUBBLY_HD void layer_hydro_verlet(Exec& ex, const LayerModel<Kernel, Medium>& M,
@@ -618,14 +618,18 @@ BUBBLY_HD void layer_hydro_verlet(Exec& ex, const LayerModel<Kernel, Medium>& M,
 }
 
 /// One predictor-corrector step of the hydrodynamics (SphHydro::step_predictor_corrector),
-/// with after(i) run on each particle in the corrector's phase once it is corrected (the
-/// second bubble half-step of Strang splitting, which reads only the particle's own state).
-template <class Exec, class Kernel, class Medium, class After>
-BUBBLY_HD void layer_hydro(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
-                           double dt, After&& after) {
+/// with before(i) run on each particle in the predictor's phase before it moves (the first
+/// bubble step, which reads the particle's density before the predictor changes it, and
+/// nothing the predictor writes), and after(i) in the corrector's phase once it is corrected
+/// (the second bubble half-step of Strang splitting). Both read only the particle's own state.
+/// Returns false where a bubble of before() failed: the step is then undone to the state
+/// after the bubble steps, where the CPU stops (the predictor keeps the start values).
+template <class Exec, class Kernel, class Medium, class Before, class After>
+BUBBLY_HD bool layer_hydro(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
+                           double dt, Before&& before, After&& after) {
   if (M.verlet) {
     layer_hydro_verlet(ex, M, A, dt, after);
-    return;
+    return true;
   }
   const long n = M.n;
   if (!A.s->have_rates) {
@@ -634,11 +638,21 @@ BUBBLY_HD void layer_hydro(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
     ex.lead([&] { A.s->have_rates = 1; });
   }
   const double half = 0.5 * dt;
-  layer_cells(ex, M, A, layer_move(ex, M, A, [&](long i) {
-                midpoint_predict(A.x[i], A.v[i], A.x0[i], A.v0[i], A.acc[i], half);
-                A.rho0[i] = A.rho[i];
-                A.rho[i] += half * A.drho[i];
-              }));
+  const MaxPair x_range = layer_move(ex, M, A, [&](long i) {
+    before(i);
+    midpoint_predict(A.x[i], A.v[i], A.x0[i], A.v0[i], A.acc[i], half);
+    A.rho0[i] = A.rho[i];
+    A.rho[i] += half * A.drho[i];
+  });
+  if (layer_bubble_failure(ex, M, A)) {
+    ex.for_each(n, [&](long i) {
+      A.x[i] = A.x0[i];
+      A.v[i] = A.v0[i];
+      A.rho[i] = A.rho0[i];
+    });
+    return false;
+  }
+  layer_cells(ex, M, A, x_range);
   layer_sweep(ex, M, A);
   ex.lead([&] { layer_add_impulses(*A.s, dt); });  // the thread that summed the forces
   const bool invalid = ex.any(n, [&](long i) {
@@ -649,6 +663,7 @@ BUBBLY_HD void layer_hydro(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
     return bad;
   });
   ex.lead([&] { A.s->invalid = invalid ? 1 : 0; });
+  return true;
 }
 
 /// After a complete step (GasPhaseOperator::finish_step at the new time t, step `step`): the
@@ -744,11 +759,11 @@ BUBBLY_HD void layer_check(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
 /// another step's events (stopped_for_events: drain it and call again). Strang splitting:
 /// bubbles dt/2, hydrodynamics dt, bubbles dt/2 (Lie: bubbles dt, hydrodynamics dt).
 ///
-/// A step takes 6 barriers (Strang, cell order unchanged, no foam): bubbles dt/2; predictor
-/// with the extremes of x; cells with the pressure; the pair sweep with the wall and the outer
-/// surface; corrector with bubbles dt/2 (one thread taking the boundary sums); closure with the
-/// stage changes and the next step's ring rate (layer_finish_gas). Verlet takes 9
-/// (layer_hydro_verlet).
+/// A step takes 5 barriers (Strang, cell order unchanged, no foam): bubbles dt/2 with the
+/// predictor and the extremes of x; cells with the pressure; the pair sweep with the wall and
+/// the outer surface; corrector with bubbles dt/2 (one thread taking the boundary sums);
+/// closure with the stage changes and the next step's ring rate (layer_finish_gas). Verlet
+/// takes 10 (layer_hydro_verlet), its first bubble step a phase of its own.
 template <class Method, class Exec, class Kernel, class Medium>
 BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
                             double target, double t_stop, long max_steps, StepRule rule) {
@@ -775,14 +790,22 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
         stable = std::fmin(stable, M.ring_phase / ring_rate);
     }
     const NextStep next = next_step(rule, stable, t, target, steps, A.s->last_dt);
-    const double dt = next.dt;
-    if (layer_bubbles<Method>(ex, M, A, t, M.strang ? 0.5 * dt : dt)) break;
+    const double dt = next.dt, first_dt = M.strang ? 0.5 * dt : dt;
+    // The first bubble step in the predictor's phase, but for a run's first step (its rates
+    // are swept first, at the state after the bubble steps) and for Verlet (whose drift keeps
+    // no start values to go back to if a bubble fails).
+    const bool in_predictor = !M.verlet && A.s->have_rates;
+    if (!in_predictor && layer_bubbles<Method>(ex, M, A, t, first_dt)) break;
+    const auto first_bubbles = [&](long i) {
+      if (in_predictor) layer_bubble<Method>(ex, M, A, i, t, first_dt);
+    };
     if (M.strang) {
-      layer_hydro(ex, M, A, dt,
-                  [&](long i) { layer_bubble<Method>(ex, M, A, i, t + 0.5 * dt, 0.5 * dt); });
+      if (!layer_hydro(ex, M, A, dt, first_bubbles,
+                       [&](long i) { layer_bubble<Method>(ex, M, A, i, t + 0.5 * dt, 0.5 * dt); }))
+        break;
       if (layer_bubble_failure(ex, M, A)) break;
-    } else {
-      layer_hydro(ex, M, A, dt, [](long) {});
+    } else if (!layer_hydro(ex, M, A, dt, first_bubbles, [](long) {})) {
+      break;
     }
     const double t_new = next.lands ? target : t + dt;
     ex.lead([&] {  // read at the loop's head, after the barriers of the step's end

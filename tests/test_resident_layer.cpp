@@ -126,6 +126,57 @@ TEST_CASE("resident layer: the bubbles' bound of the step, where it binds, the s
   CHECK(bound.cpu.scheduler().steps() > free.cpu.scheduler().steps());
 }
 
+TEST_CASE("resident layer: a bubble that fails stops both at the same state", "[resident]") {
+  // A budget of a few step attempts per bubble substep (integrator.max_steps) at a tight
+  // tolerance makes the bubble at the free end fail after some tens of steps, in the first or
+  // the second half-step depending on the budget. The phases take the first half-step in the
+  // predictor's phase (layer_hydro's before) and must then undo the predictor: the clock, the
+  // failure and the fields must be the CPU's, which stops before its hydrodynamics. The
+  // bubbles' own fields are not compared: the CPU's batch keeps none of a failed call's new
+  // states, the phases keep each bubble's (a failed run writes no snapshot of either).
+  const std::vector<std::string> kept{"x", "v", "rho", "p", "K", "stage", "Kdot", "p_gas", "c"};
+  int first_half = 0, second_half = 0;
+  for (const int attempts : {1, 2, 3, 5, 8}) {
+    Pair p(seed(5e-4, 2e-4,
+                {"integrator.max_steps=" + std::to_string(attempts), "integrator.rtol=1e-10"}));
+    Failure cpu, emulated;
+    try {
+      p.cpu.run_quiet(-1);
+    } catch (const RunFailure& e) {
+      cpu = e.failure();
+    }
+    try {
+      p.emulated.run_quiet(-1);
+    } catch (const RunFailure& e) {
+      emulated = e.failure();
+    }
+    INFO("max_steps " << attempts);
+    REQUIRE(cpu.particle >= 0);
+    CHECK(emulated.particle == cpu.particle);
+    CHECK(emulated.time == cpu.time);
+    CHECK(emulated.reason == cpu.reason);
+    CHECK(p.emulated.scheduler().steps() == p.cpu.scheduler().steps());
+    CHECK(p.emulated.scheduler().time() == p.cpu.scheduler().time());
+    const double d =
+        test::relative_difference(test::concatenated_fields(p.emulated.store(), kept),
+                                  test::concatenated_fields(p.cpu.store(), kept), kept.size());
+    CHECK(d == 0.0);
+    // Which half-step failed: in the first, the CPU stopped before its hydrodynamics, so its
+    // positions are those of the same run stopped before the failing step.
+    const long steps = p.cpu.scheduler().steps();
+    ParticleSimulation before(p.cpu.scene());
+    before.run_quiet(steps);
+    const bool first = test::concatenated_fields(before.store(), {"x"}) ==
+                       test::concatenated_fields(p.cpu.store(), {"x"});
+    (first ? first_half : second_half)++;
+    std::printf("max_steps %d: particle %ld failed at %.9g s in the %s half of step %ld\n",
+                attempts, cpu.particle, cpu.time, first ? "first" : "second", steps + 1);
+  }
+  // Both ways of failing were taken.
+  CHECK(first_half > 0);
+  CHECK(second_half > 0);
+}
+
 TEST_CASE("resident layer: rk4, hyperbolic law, p_void = zero, Lie splitting, gauge pressure",
           "[resident]") {
   Pair p(
