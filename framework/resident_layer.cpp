@@ -56,6 +56,7 @@ struct ResidentLayer::Engine {
   /// The device's launch and phase times (ResidentLayer::counters).
   virtual void counters(Sums& out) const = 0;
   double seconds = 0.0;
+  unsigned long long host_barriers = 0;  ///< the emulation's (gpu::HostExec::barriers)
 };
 
 namespace {
@@ -325,6 +326,7 @@ class EngineFor final : public ResidentLayer::Engine {
       case ode::Method::cvode:
         throw std::invalid_argument("the resident layer cannot run cvode");
     }
+    host_barriers += ex.barriers;
     const auto recorded = static_cast<std::size_t>(scalars_.event_count);
     events_.insert(events_.end(), host_events_.begin(),
                    host_events_.begin() + static_cast<long>(recorded));
@@ -429,6 +431,8 @@ void ResidentLayer::run_to(double target, double t_stop, long max_steps, const S
 void ResidentLayer::synchronise() { engine_->synchronise(); }
 
 double ResidentLayer::run_seconds() const { return engine_->seconds; }
+
+unsigned long long ResidentLayer::emulated_barriers() const { return engine_->host_barriers; }
 
 void ResidentLayer::counters(Sums& out) const { engine_->counters(out); }
 

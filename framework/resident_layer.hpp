@@ -42,6 +42,9 @@ class ResidentLayer final : public Stepper {
   void synchronise() override;
   /// Device (or host) seconds spent in run_to so far.
   double run_seconds() const;
+  /// The barriers the phases have taken on the host (Where::host, the emulation): one per
+  /// synchronisation the device executors would take (tests pin a step's count).
+  unsigned long long emulated_barriers() const;
   /// The device's blocks and threads per block of the last launch ("gpu_blocks",
   /// "gpu_threads_per_block"; nothing on the host or in an ensemble).
   void counters(Sums& out) const;

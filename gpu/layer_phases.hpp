@@ -172,28 +172,36 @@ BUBBLY_HD MaxPair max_pair_over(long first, long stride, long n, MaxPair init, F
 /// surface's sums).
 struct HostExec {
   unsigned long long counts[layer_stat_count] = {};
+  /// The barriers a device executor would have taken (each operation but lead ends in one):
+  /// what a step costs in synchronisations, counted where CI can see it.
+  unsigned long long barriers = 0;
   template <class F>
   void for_each(long n, F&& f) {
     for (long i = 0; i < n; ++i) f(i);
+    ++barriers;
   }
   template <class F>
   bool any(long n, F&& f) {
     bool r = false;
     for (long i = 0; i < n; ++i) r = f(i) || r;
+    ++barriers;
     return r;
   }
   /// max(init, f(0), ..., f(n-1)), NaN values skipped as std::max(m, x) skips them.
   template <class F>
   double max(long n, double init, F&& f) {
+    ++barriers;
     return max_over(0, 1, n, init, f);
   }
   template <class F>
   MaxPair max_pair(long n, MaxPair init, F&& f) {
+    ++barriers;
     return max_pair_over(0, 1, n, init, f);
   }
   template <class F>
   void serial(F&& f) {
     f();
+    ++barriers;
   }
   template <class F>
   void lead(F&& f) {
@@ -202,6 +210,7 @@ struct HostExec {
   void count(int slot, long long v) { counts[slot] += static_cast<unsigned long long>(v); }
   void flush(unsigned long long* totals) {
     for (int k = 0; k < layer_stat_count; ++k) totals[k] += counts[k], counts[k] = 0;
+    ++barriers;
   }
   unsigned long long increment(unsigned long long* counter) { return (*counter)++; }
   void lower(int* slot, int v) {
@@ -583,8 +592,9 @@ BUBBLY_HD inline void layer_add_impulses(LayerScalars& s, double dt) {
 /// rho), the momentum sweep at the midpoint with the velocity predicted by the last kick's
 /// acceleration, kick dt, drift dt/2 of x, the continuity sweep at the end, drift dt/2 of rho;
 /// after(i) as in layer_hydro. Two cell lists and two sweeps a step against the
-/// predictor-corrector's one of each: 10 barriers instead of 5, for a step that can be 3.3
-/// times longer (cfl 1 against 0.3) at about the same error (docs/speed-accuracy.md).
+/// predictor-corrector's one of each: 9 barriers instead of 5 (tests/test_resident_layer.cpp counts
+/// both), for a step that can be 3.3 times longer (cfl 1 against 0.3) at about the same error
+/// (docs/speed-accuracy.md).
 template <class Exec, class Kernel, class Medium, class After>
 BUBBLY_HD void layer_hydro_verlet(Exec& ex, const LayerModel<Kernel, Medium>& M,
                                   const LayerArrays& A, double dt, After&& after) {
@@ -763,7 +773,7 @@ BUBBLY_HD void layer_check(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
 /// predictor and the extremes of x; cells with the pressure; the pair sweep with the wall and
 /// the outer surface; corrector with bubbles dt/2 (one thread taking the boundary sums);
 /// closure with the stage changes and the next step's ring rate (layer_finish_gas). Verlet
-/// takes 10 (layer_hydro_verlet), its first bubble step a phase of its own.
+/// takes 9 (layer_hydro_verlet), its first bubble step a phase of its own.
 template <class Method, class Exec, class Kernel, class Medium>
 BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
                             double target, double t_stop, long max_steps, StepRule rule) {

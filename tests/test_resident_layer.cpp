@@ -210,6 +210,27 @@ TEST_CASE("resident layer: Verlet steps, the same bits as the operators", "[resi
   CHECK(Pair::stage_rows(stages.cpu).size() > 2);
 }
 
+TEST_CASE("resident layer: a step takes 5 barriers, a Verlet step 9", "[resident]") {
+  // Each barrier is a synchronisation of every thread on the device, a step's fixed cost for a
+  // small scene (gpu/README.md). The seed's early steps have no foam and keep the cell order
+  // (the particles do not cross), and no output time falls among them, so steps 501 to 1000
+  // take the plain count each: the difference between runs of 1000 and 500 steps, in which
+  // the first step's extra phases, the flush and the end's synchronisation cancel.
+  const auto barriers = [](const std::vector<std::string>& more, long steps) {
+    std::vector<std::string> keys{"dt_out=1e-3"};  // no output time in between: no synchronisation
+    keys.insert(keys.end(), more.begin(), more.end());
+    ParticleSimulation s(seed(5e-5, 1e-3, keys));
+    s.emulate_resident_layer();
+    s.run_quiet(steps);
+    REQUIRE(s.scheduler().steps() == steps);
+    REQUIRE(s.resident_layer() != nullptr);
+    return s.resident_layer()->emulated_barriers();
+  };
+  CHECK(barriers({}, 1000) - barriers({}, 500) == 500 * 5);
+  const std::vector<std::string> verlet{"sph.time_integrator=\"verlet\"", "sph.cfl=1"};
+  CHECK(barriers(verlet, 1000) - barriers(verlet, 500) == 500 * 9);
+}
+
 TEST_CASE("resident layer: what it does not carry is refused, naming the key", "[resident]") {
   auto refusal = [](const std::vector<std::string>& more) {
     try {
