@@ -147,6 +147,10 @@ struct BlockExec : DeviceCounters {
   __device__ void lead(F&& f) {
     if (threadIdx.x == 0) f();
   }
+  template <class F>
+  __device__ void pass(long n, F&& f) {
+    for (long i = threadIdx.x; i < n; i += blockDim.x) f(i);
+  }
   __device__ void flush(unsigned long long* totals) {
     add_counts(totals);
     __syncthreads();
@@ -176,6 +180,10 @@ struct MultiBlockExec : DeviceCounters {
   template <class F>
   __device__ void lead(F&& f) {
     if (Derived::is_lead()) f();
+  }
+  template <class F>
+  __device__ void pass(long n, F&& f) {
+    for (long i = first(); i < n; i += stride()) f(i);
   }
   __device__ void flush(unsigned long long* totals) {
     add_counts(totals);

@@ -163,13 +163,14 @@ BUBBLY_HD MaxPair max_pair_over(long first, long stride, long n, MaxPair init, F
 /// for_each (a phase over n items, then a barrier), any / max (the same, reduced; the
 /// result is the same for every thread), max_pair (two maxima at once), serial (one thread, then a
 /// barrier), lead (one thread, no barrier: for writes that no other thread reads before the next
-/// barrier), count (the bubble counters, kept per thread and added into the totals by flush),
-/// the atomics increment and lower, and begin_step (a step begins: the device executors'
-/// phase timing). Every operation but lead ends in a barrier, so none needs one
-/// before it: a device step costs one barrier per phase, and the phases below avoid the ones they
-/// can (a grid-wide barrier costs microseconds). serial and lead run on one and the same thread,
-/// which sees what it wrote in either without a barrier (the wall list's count, the outer
-/// surface's sums).
+/// barrier), pass (each thread's share of n items, no barrier: for work on items that the next
+/// phase gives the same thread and that nothing else reads before that phase's barrier), count (the
+/// bubble counters, kept per thread and added into the totals by flush), the atomics increment and
+/// lower, and begin_step (a step begins: the device executors' phase timing). Every operation but
+/// lead ends in a barrier, so none needs one before it: a device step costs one barrier per phase,
+/// and the phases below avoid the ones they can (a grid-wide barrier costs microseconds). serial
+/// and lead run on one and the same thread, which sees what it wrote in either without a barrier
+/// (the wall list's count, the outer surface's sums).
 struct HostExec {
   unsigned long long counts[layer_stat_count] = {};
   /// The barriers a device executor would have taken (each operation but lead ends in one):
@@ -206,6 +207,10 @@ struct HostExec {
   template <class F>
   void lead(F&& f) {
     f();
+  }
+  template <class F>
+  void pass(long n, F&& f) {
+    for (long i = 0; i < n; ++i) f(i);
   }
   void count(int slot, long long v) { counts[slot] += static_cast<unsigned long long>(v); }
   void flush(unsigned long long* totals) {
@@ -628,15 +633,15 @@ BUBBLY_HD void layer_hydro_verlet(Exec& ex, const LayerModel<Kernel, Medium>& M,
 }
 
 /// One predictor-corrector step of the hydrodynamics (SphHydro::step_predictor_corrector),
-/// with before(i) run on each particle in the predictor's phase before it moves (the first
-/// bubble step, which reads the particle's density before the predictor changes it, and
-/// nothing the predictor writes), and after(i) in the corrector's phase once it is corrected
-/// (the second bubble half-step of Strang splitting). Both read only the particle's own state.
-/// Returns false where a bubble of before() failed: the step is then undone to the state
-/// after the bubble steps, where the CPU stops (the predictor keeps the start values).
-template <class Exec, class Kernel, class Medium, class Before, class After>
+/// with after(i) run on each particle in the corrector's phase once it is corrected (the
+/// second bubble half-step of Strang splitting, which reads only the particle's own state).
+/// The caller may have taken the first bubble step in the predictor's phase (a pass with no
+/// barrier of its own, layer_run_to): returns false where a bubble of it failed, the step then
+/// undone to the state after the bubble steps, where the CPU stops (the predictor keeps the
+/// start values).
+template <class Exec, class Kernel, class Medium, class After>
 BUBBLY_HD bool layer_hydro(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
-                           double dt, Before&& before, After&& after) {
+                           double dt, After&& after) {
   if (M.verlet) {
     layer_hydro_verlet(ex, M, A, dt, after);
     return true;
@@ -649,7 +654,6 @@ BUBBLY_HD bool layer_hydro(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
   }
   const double half = 0.5 * dt;
   const MaxPair x_range = layer_move(ex, M, A, [&](long i) {
-    before(i);
     midpoint_predict(A.x[i], A.v[i], A.x0[i], A.v0[i], A.acc[i], half);
     A.rho0[i] = A.rho[i];
     A.rho[i] += half * A.drho[i];
@@ -805,16 +809,20 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
     // are swept first, at the state after the bubble steps) and for Verlet (whose drift keeps
     // no start values to go back to if a bubble fails).
     const bool in_predictor = !M.verlet && A.s->have_rates;
-    if (!in_predictor && layer_bubbles<Method>(ex, M, A, t, first_dt)) break;
-    const auto first_bubbles = [&](long i) {
-      if (in_predictor) layer_bubble<Method>(ex, M, A, i, t, first_dt);
-    };
+    if (in_predictor) {
+      // No barrier: the predictor's phase takes the same particles on the same threads. A
+      // pass here rather than a call in the predictor's loop inside layer_hydro: that one
+      // held the bubble step's registers across the predictor's and spilled.
+      ex.pass(M.n, [&](long i) { layer_bubble<Method>(ex, M, A, i, t, first_dt); });
+    } else if (layer_bubbles<Method>(ex, M, A, t, first_dt)) {
+      break;
+    }
     if (M.strang) {
-      if (!layer_hydro(ex, M, A, dt, first_bubbles,
+      if (!layer_hydro(ex, M, A, dt,
                        [&](long i) { layer_bubble<Method>(ex, M, A, i, t + 0.5 * dt, 0.5 * dt); }))
         break;
       if (layer_bubble_failure(ex, M, A)) break;
-    } else if (!layer_hydro(ex, M, A, dt, first_bubbles, [](long) {})) {
+    } else if (!layer_hydro(ex, M, A, dt, [](long) {})) {
       break;
     }
     const double t_new = next.lands ? target : t + dt;
