@@ -22,30 +22,27 @@ void allocate(T*& p, std::size_t count, const char* what) {
   check(cudaMalloc(&p, count * sizeof(T)), what);
 }
 
-/// Calls fn(host_array, device_array, entries) for every per-particle array of a layer.
+/// Calls fn(member) for the member pointer of every per-particle array of a layer (the one
+/// list: allocation, copies and freeing all go through it).
+template <class Fn>
+void for_each_member(Fn&& fn) {
+  using L = LayerArrays;
+  // clang-format off
+  for (auto f : {&L::x, &L::v, &L::m, &L::rho, &L::p, &L::c, &L::R, &L::Rdot, &L::h_bubble,
+                 &L::stage, &L::K, &L::p_gas, &L::K3, &L::t3, &L::Kdot, &L::acc, &L::drho,
+                 &L::pr2, &L::inv_rho2, &L::x0, &L::v0, &L::rho0, &L::rate, &L::near_force,
+                 &L::ambient_acc, &L::ambient_power, &L::bubble_t})
+    fn(f);
+  for (auto f : {&L::neighbours, &L::cell, &L::by_cell, &L::slot, &L::by_x, &L::entered,
+                 &L::bubble_status, &L::outer})
+    fn(f);
+  // clang-format on
+}
+
+/// Calls fn(host_array, device_array) for every per-particle array of a layer.
 template <class Fn>
 void for_each_array(const LayerArrays& h, const LayerArrays& d, Fn&& fn) {
-  using DoubleArray = double* LayerArrays::*;
-  using IntArray = int* LayerArrays::*;
-  const DoubleArray doubles[] = {&LayerArrays::x,           &LayerArrays::v,
-                                 &LayerArrays::m,           &LayerArrays::rho,
-                                 &LayerArrays::p,           &LayerArrays::c,
-                                 &LayerArrays::R,           &LayerArrays::Rdot,
-                                 &LayerArrays::h_bubble,    &LayerArrays::stage,
-                                 &LayerArrays::K,           &LayerArrays::p_gas,
-                                 &LayerArrays::K3,          &LayerArrays::t3,
-                                 &LayerArrays::Kdot,        &LayerArrays::acc,
-                                 &LayerArrays::drho,        &LayerArrays::pr2,
-                                 &LayerArrays::inv_rho2,    &LayerArrays::x0,
-                                 &LayerArrays::v0,          &LayerArrays::rho0,
-                                 &LayerArrays::rate,        &LayerArrays::near_force,
-                                 &LayerArrays::ambient_acc, &LayerArrays::ambient_power,
-                                 &LayerArrays::bubble_t};
-  const IntArray ints[] = {&LayerArrays::neighbours,    &LayerArrays::cell, &LayerArrays::by_cell,
-                           &LayerArrays::slot,          &LayerArrays::by_x, &LayerArrays::entered,
-                           &LayerArrays::bubble_status, &LayerArrays::outer};
-  for (auto f : doubles) fn(h.*f, d.*f);
-  for (auto f : ints) fn(h.*f, d.*f);
+  for_each_member([&](auto f) { fn(h.*f, d.*f); });
 }
 
 }  // namespace
@@ -142,24 +139,7 @@ DeviceLayers<Kernel>::DeviceLayers(const std::vector<Model>& models, int device,
     const auto n = static_cast<std::size_t>(m.n);
     LayerArrays a{};
     // Every per-particle array, n entries; then the events and the scalars.
-    double** doubles[] = {&a.x,           &a.v,
-                          &a.m,           &a.rho,
-                          &a.p,           &a.c,
-                          &a.R,           &a.Rdot,
-                          &a.h_bubble,    &a.stage,
-                          &a.K,           &a.p_gas,
-                          &a.K3,          &a.t3,
-                          &a.Kdot,        &a.acc,
-                          &a.drho,        &a.pr2,
-                          &a.inv_rho2,    &a.x0,
-                          &a.v0,          &a.rho0,
-                          &a.rate,        &a.near_force,
-                          &a.ambient_acc, &a.ambient_power,
-                          &a.bubble_t};
-    int** ints[] = {&a.neighbours, &a.cell,    &a.by_cell,       &a.slot,
-                    &a.by_x,       &a.entered, &a.bubble_status, &a.outer};
-    for (double** p : doubles) allocate(*p, n, "cudaMalloc of a particle array");
-    for (int** p : ints) allocate(*p, n, "cudaMalloc of a particle array");
+    for_each_member([&](auto f) { allocate(a.*f, n, "cudaMalloc of a particle array"); });
     a.event_capacity = std::max<long>(4096, 4 * m.n);
     allocate(a.events, static_cast<std::size_t>(a.event_capacity), "cudaMalloc of the events");
     allocate(a.s, 1, "cudaMalloc of the scalars");

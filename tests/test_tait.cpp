@@ -18,10 +18,26 @@ TEST_CASE("Tait pressure, density and sound speed", "[eos]") {
   CHECK(tait_pressure(t, rho1) == Approx(p1).epsilon(1e-13));
   // Closed form with std::pow, independent of the integer-power path.
   for (double r : {990.0, 1000.0, 1003.0, 1010.0}) {
-    CHECK(tait_pressure(t, r) == Approx(101325.0 + t.B * (std::pow(r / 1000.0, 7.0) - 1.0)).epsilon(1e-13));
+    CHECK(tait_pressure(t, r) ==
+          Approx(101325.0 + t.B * (std::pow(r / 1000.0, 7.0) - 1.0)).epsilon(1e-13));
     const double e = 1e-4;
     const double dpdr = (tait_pressure(t, r + e) - tait_pressure(t, r - e)) / (2 * e);
     CHECK(tait_sound_speed(t, r) * tait_sound_speed(t, r) == Approx(dpdr).epsilon(1e-7));
+  }
+}
+
+TEST_CASE("the liquid at a pressure: density and sound speed in one log and one exp", "[eos]") {
+  // tait_liquid_at_pressure against the inverse of the law (tait_density, a pow) and the sound
+  // speed at that density (tait_sound_speed, an integer power): the same closed form of
+  // model.md §2, written two ways, from deep tension (1 kPa) to 1500 atm, n = 7 and n = 7.15.
+  for (const double n : {7.0, 7.15}) {
+    const Tait t = Tait::from(TaitParams{101325.0, 1000.0, 1500.0, n});
+    for (const double p : {1e3, 1e5, 101325.0, 1.519875e7, 1.5e8}) {
+      const TaitLiquid l = tait_liquid_at_pressure(t, p);
+      const double rho_l = tait_density(t, p), c_l = tait_sound_speed(t, rho_l);
+      CHECK(l.rho_l == Approx(rho_l).epsilon(1e-14));
+      CHECK(l.c2 == Approx(c_l * c_l).epsilon(1e-13));
+    }
   }
 }
 
@@ -29,7 +45,8 @@ TEST_CASE("Tait law with a non-integer exponent", "[eos]") {
   const Tait t = Tait::from(TaitParams{101325.0, 1000.0, 1500.0, 7.15});
   CHECK(t.n_integer == -1);
   const double r = 1004.0;
-  CHECK(tait_pressure(t, r) == Approx(101325.0 + t.B * (std::pow(r / 1000.0, 7.15) - 1.0)).epsilon(1e-13));
+  CHECK(tait_pressure(t, r) ==
+        Approx(101325.0 + t.B * (std::pow(r / 1000.0, 7.15) - 1.0)).epsilon(1e-13));
   CHECK(tait_sound_speed(t, r) == Approx(1500.0 * std::pow(r / 1000.0, 3.075)).epsilon(1e-13));
 }
 
