@@ -57,6 +57,8 @@ struct ResidentLayer::Engine {
   virtual void counters(Sums& out) const = 0;
   double seconds = 0.0;
   unsigned long long host_barriers = 0;  ///< the emulation's (gpu::HostExec::barriers)
+  /// The emulation's bubble critical path (gpu::HostExec::critical_rhs, bubble_phases).
+  unsigned long long host_critical_rhs = 0, host_bubble_phases = 0;
 };
 
 namespace {
@@ -163,6 +165,12 @@ class EngineFor final : public ResidentLayer::Engine {
   }
 
   void counters(Sums& out) const override {
+    if (scalars_.time_phases && host_bubble_phases > 0) {
+      // The emulation's diagnostic (BUBBLY_GPU_PHASE_TIMES=1, as the device's phase times):
+      // what the device's phases would wait for in the bubbles.
+      out.emplace_back("emulated_bubble_phases", static_cast<double>(host_bubble_phases));
+      out.emplace_back("emulated_bubble_rhs_critical", static_cast<double>(host_critical_rhs));
+    }
 #ifdef BUBBLY_HAVE_CUDA
     if (!device_ || device_->launch_blocks() == 0) return;
     out.emplace_back("gpu_blocks", static_cast<double>(device_->launch_blocks()));
@@ -327,6 +335,8 @@ class EngineFor final : public ResidentLayer::Engine {
         throw std::invalid_argument("the resident layer cannot run cvode");
     }
     host_barriers += ex.barriers;
+    host_critical_rhs += ex.critical_rhs;
+    host_bubble_phases += ex.bubble_phases;
     const auto recorded = static_cast<std::size_t>(scalars_.event_count);
     events_.insert(events_.end(), host_events_.begin(),
                    host_events_.begin() + static_cast<long>(recorded));
@@ -433,6 +443,9 @@ void ResidentLayer::synchronise() { engine_->synchronise(); }
 double ResidentLayer::run_seconds() const { return engine_->seconds; }
 
 unsigned long long ResidentLayer::emulated_barriers() const { return engine_->host_barriers; }
+ResidentLayer::CriticalPath ResidentLayer::emulated_critical_path() const {
+  return {engine_->host_critical_rhs, engine_->host_bubble_phases};
+}
 
 void ResidentLayer::counters(Sums& out) const { engine_->counters(out); }
 

@@ -45,6 +45,15 @@ class ResidentLayer final : public Stepper {
   /// The barriers the phases have taken on the host (Where::host, the emulation): one per
   /// synchronisation the device executors would take (tests pin a step's count).
   unsigned long long emulated_barriers() const;
+  /// The bubbles' critical path in the emulation (gpu::HostExec::critical_rhs): over the
+  /// phases that stepped bubbles, the most right-hand sides one particle took in each, summed.
+  /// Also in the counters as "emulated_bubble_rhs_critical" and "emulated_bubble_phases"
+  /// with BUBBLY_GPU_PHASE_TIMES=1.
+  struct CriticalPath {
+    unsigned long long rhs = 0;     ///< summed over the phases
+    unsigned long long phases = 0;  ///< phases that stepped bubbles
+  };
+  CriticalPath emulated_critical_path() const;
   /// The device's blocks and threads per block of the last launch ("gpu_blocks",
   /// "gpu_threads_per_block"; nothing on the host or in an ensemble).
   void counters(Sums& out) const;

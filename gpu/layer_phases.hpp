@@ -176,33 +176,46 @@ struct HostExec {
   /// The barriers a device executor would have taken (each operation but lead ends in one):
   /// what a step costs in synchronisations, counted where CI can see it.
   unsigned long long barriers = 0;
+  /// The bubbles' critical path: in each phase that stepped bubbles, the most right-hand
+  /// sides any one particle took, summed over those phases (bubble_phases). A device phase
+  /// lasts as long as its slowest thread, so on a small scene the bubbles cost this many
+  /// right-hand sides in a row, not the total's share of one thread.
+  unsigned long long critical_rhs = 0, bubble_phases = 0;
+  unsigned long long phase_rhs = 0;  ///< the current phase's most, so far
+  void end_phase() {
+    ++barriers;
+    if (phase_rhs > 0) critical_rhs += phase_rhs, ++bubble_phases;
+    phase_rhs = 0;
+  }
   template <class F>
   void for_each(long n, F&& f) {
     for (long i = 0; i < n; ++i) f(i);
-    ++barriers;
+    end_phase();
   }
   template <class F>
   bool any(long n, F&& f) {
     bool r = false;
     for (long i = 0; i < n; ++i) r = f(i) || r;
-    ++barriers;
+    end_phase();
     return r;
   }
   /// max(init, f(0), ..., f(n-1)), NaN values skipped as std::max(m, x) skips them.
   template <class F>
   double max(long n, double init, F&& f) {
-    ++barriers;
-    return max_over(0, 1, n, init, f);
+    const double m = max_over(0, 1, n, init, f);
+    end_phase();
+    return m;
   }
   template <class F>
   MaxPair max_pair(long n, MaxPair init, F&& f) {
-    ++barriers;
-    return max_pair_over(0, 1, n, init, f);
+    const MaxPair m = max_pair_over(0, 1, n, init, f);
+    end_phase();
+    return m;
   }
   template <class F>
   void serial(F&& f) {
     f();
-    ++barriers;
+    end_phase();
   }
   template <class F>
   void lead(F&& f) {
@@ -212,10 +225,14 @@ struct HostExec {
   void pass(long n, F&& f) {
     for (long i = 0; i < n; ++i) f(i);
   }
-  void count(int slot, long long v) { counts[slot] += static_cast<unsigned long long>(v); }
+  void count(int slot, long long v) {
+    const auto u = static_cast<unsigned long long>(v);
+    counts[slot] += u;
+    if (slot == layer_rhs && u > phase_rhs) phase_rhs = u;
+  }
   void flush(unsigned long long* totals) {
     for (int k = 0; k < layer_stat_count; ++k) totals[k] += counts[k], counts[k] = 0;
-    ++barriers;
+    end_phase();
   }
   unsigned long long increment(unsigned long long* counter) { return (*counter)++; }
   void lower(int* slot, int v) {

@@ -231,6 +231,42 @@ TEST_CASE("resident layer: a step takes 5 barriers, a Verlet step 9", "[resident
   CHECK(barriers(verlet, 1000) - barriers(verlet, 500) == 500 * 9);
 }
 
+TEST_CASE("resident layer: the bubbles' critical path is the slowest particle's count",
+          "[resident]") {
+  // A device phase lasts as long as its slowest thread: the emulation sums, over the phases
+  // that step bubbles, the most right-hand sides any one particle took. With rk4 and a fixed
+  // step longer than any half step, every stage-1 particle takes one rk4 step of 4 right-hand
+  // sides per half step (solvers/rk4.hpp: 4 evaluations a step), so the path is 4 per phase,
+  // two phases a Strang step, whatever the layer does; dopri5 takes at least 6 a step (7 at a
+  // particle's first, then 6 with the last stage reused) and never fewer than the mean.
+  const auto path = [](const std::vector<std::string>& more, long steps) {
+    std::vector<std::string> keys{"dt_out=1e-3"};
+    keys.insert(keys.end(), more.begin(), more.end());
+    ParticleSimulation s(seed(5e-5, 1e-3, keys));
+    s.emulate_resident_layer();
+    s.run_quiet(steps);
+    REQUIRE(s.scheduler().steps() == steps);
+    double total = -1.0;
+    for (const auto& [key, value] : s.counters())
+      if (key == "bubble_rhs_evals") total = value;
+    REQUIRE(total > 0.0);
+    return std::pair{s.resident_layer()->emulated_critical_path(), total};
+  };
+  const std::vector<std::string> rk4{"integrator.integrator=\"rk4\"", "integrator.fixed_step=1e-6"};
+  const auto [rk4_500, rk4_500_total] = path(rk4, 500);
+  const auto [rk4_1000, rk4_1000_total] = path(rk4, 1000);
+  CHECK(rk4_1000.phases - rk4_500.phases == 2 * 500);
+  CHECK(rk4_1000.rhs - rk4_500.rhs == 4 * 2 * 500);
+  const auto [d_500, d_500_total] = path({}, 500);
+  const auto [d_1000, d_1000_total] = path({}, 1000);
+  const double phases = static_cast<double>(d_1000.phases - d_500.phases);
+  const double critical = static_cast<double>(d_1000.rhs - d_500.rhs);
+  CHECK(phases == 2 * 500);
+  CHECK(critical >= 6.0 * phases);
+  // The mean over the 1000 particles per phase cannot exceed the most.
+  CHECK(critical >= (d_1000_total - d_500_total) / 1000.0);
+}
+
 TEST_CASE("resident layer: what it does not carry is refused, naming the key", "[resident]") {
   auto refusal = [](const std::vector<std::string>& more) {
     try {
