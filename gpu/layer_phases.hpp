@@ -588,7 +588,7 @@ BUBBLY_HD void layer_sweep(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
     A.s->outer_count = 0;
     A.s->ambient_force = ambient_force;
     A.s->ambient_power = power;
-    // The boundary impulses of the step are added by the same thread (layer_hydro).
+    // The boundary impulses of the step are added by the same thread (layer_predict).
   });
 }
 
@@ -613,10 +613,10 @@ BUBBLY_HD inline void layer_add_impulses(LayerScalars& s, double dt) {
 /// One velocity-Verlet step of the hydrodynamics (SphHydro::step_verlet): drift dt/2 (x and
 /// rho), the momentum sweep at the midpoint with the velocity predicted by the last kick's
 /// acceleration, kick dt, drift dt/2 of x, the continuity sweep at the end, drift dt/2 of rho;
-/// after(i) as in layer_hydro. Two cell lists and two sweeps a step against the
-/// predictor-corrector's one of each: 9 barriers instead of 5 (tests/test_resident_layer.cpp counts
-/// both), for a step that can be 3.3 times longer (cfl 1 against 0.3) at about the same error
-/// (docs/speed-accuracy.md).
+/// after(i) run on each particle once its state is final (the second bubble half-step). Two cell
+/// lists and two sweeps a step against the predictor-corrector's one of each: 9 barriers instead of
+/// 5 (tests/test_resident_layer.cpp counts both), for a step that can be 3.3 times longer (cfl 1
+/// against 0.3) at about the same error (docs/speed-accuracy.md).
 template <class Exec, class Kernel, class Medium, class After>
 BUBBLY_HD void layer_hydro_verlet(Exec& ex, const LayerModel<Kernel, Medium>& M,
                                   const LayerArrays& A, double dt, After&& after) {
@@ -649,20 +649,16 @@ BUBBLY_HD void layer_hydro_verlet(Exec& ex, const LayerModel<Kernel, Medium>& M,
   ex.lead([&] { A.s->invalid = invalid ? 1 : 0; });
 }
 
-/// One predictor-corrector step of the hydrodynamics (SphHydro::step_predictor_corrector),
-/// with after(i) run on each particle in the corrector's phase once it is corrected (the
-/// second bubble half-step of Strang splitting, which reads only the particle's own state).
-/// The caller may have taken the first bubble step in the predictor's phase (a pass with no
-/// barrier of its own, layer_run_to): returns false where a bubble of it failed, the step then
+/// The predictor-corrector's step of the hydrodynamics (SphHydro::step_predictor_corrector)
+/// up to its corrector: the predictor, the cell list, the sweep, the impulses. The corrector
+/// is layer_correct, per particle, in the phase that also takes the second bubble half-step
+/// (layer_run_to). The caller may have taken the first bubble step in the predictor's phase (a
+/// pass with no barrier of its own): returns false where a bubble of it failed, the step then
 /// undone to the state after the bubble steps, where the CPU stops (the predictor keeps the
 /// start values).
-template <class Exec, class Kernel, class Medium, class After>
-BUBBLY_HD bool layer_hydro(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
-                           double dt, After&& after) {
-  if (M.verlet) {
-    layer_hydro_verlet(ex, M, A, dt, after);
-    return true;
-  }
+template <class Exec, class Kernel, class Medium>
+BUBBLY_HD bool layer_predict(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
+                             double dt) {
   const long n = M.n;
   if (!A.s->have_rates) {
     layer_cells(ex, M, A, layer_move(ex, M, A, [](long) {}));
@@ -686,15 +682,16 @@ BUBBLY_HD bool layer_hydro(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
   layer_cells(ex, M, A, x_range);
   layer_sweep(ex, M, A);
   ex.lead([&] { layer_add_impulses(*A.s, dt); });  // the thread that summed the forces
-  const bool invalid = ex.any(n, [&](long i) {
-    midpoint_correct(A.x[i], A.v[i], A.x0[i], A.v0[i], A.acc[i], dt, half);
-    A.rho[i] = A.rho0[i] + dt * A.drho[i];
-    const bool bad = !sph_admissible(A.rho[i], A.v[i]);
-    after(i);
-    return bad;
-  });
-  ex.lead([&] { A.s->invalid = invalid ? 1 : 0; });
   return true;
+}
+
+/// The predictor-corrector's corrector of particle i; whether its state is admissible.
+template <class Kernel, class Medium>
+BUBBLY_HD bool layer_correct(const LayerModel<Kernel, Medium>&, const LayerArrays& A, long i,
+                             double dt) {
+  midpoint_correct(A.x[i], A.v[i], A.x0[i], A.v0[i], A.acc[i], dt, 0.5 * dt);
+  A.rho[i] = A.rho0[i] + dt * A.drho[i];
+  return sph_admissible(A.rho[i], A.v[i]);
 }
 
 /// After a complete step (GasPhaseOperator::finish_step at the new time t, step `step`): the
@@ -822,25 +819,50 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
     }
     const NextStep next = next_step(rule, stable, t, target, steps, A.s->last_dt);
     const double dt = next.dt, first_dt = M.strang ? 0.5 * dt : dt;
-    // The first bubble step in the predictor's phase, but for a run's first step (its rates
-    // are swept first, at the state after the bubble steps) and for Verlet (whose drift keeps
-    // no start values to go back to if a bubble fails).
-    const bool in_predictor = !M.verlet && A.s->have_rates;
-    if (in_predictor) {
-      // No barrier: the predictor's phase takes the same particles on the same threads. A
-      // pass here rather than a call in the predictor's loop inside layer_hydro: that one
-      // held the bubble step's registers across the predictor's and spilled.
-      ex.pass(M.n, [&](long i) { layer_bubble<Method>(ex, M, A, i, t, first_dt); });
-    } else if (layer_bubbles<Method>(ex, M, A, t, first_dt)) {
-      break;
-    }
-    if (M.strang) {
-      if (!layer_hydro(ex, M, A, dt,
-                       [&](long i) { layer_bubble<Method>(ex, M, A, i, t + 0.5 * dt, 0.5 * dt); }))
-        break;
-      if (layer_bubble_failure(ex, M, A)) break;
-    } else if (!layer_hydro(ex, M, A, dt, [](long) {})) {
-      break;
+    if (M.verlet) {
+      // Verlet's drift keeps no start values to go back to if a bubble fails: the first
+      // bubble step is a phase of its own.
+      if (layer_bubbles<Method>(ex, M, A, t, first_dt)) break;
+      layer_hydro_verlet(ex, M, A, dt, [&](long i) {
+        if (M.strang) layer_bubble<Method>(ex, M, A, i, t + 0.5 * dt, 0.5 * dt);
+      });
+      if (M.strang && layer_bubble_failure(ex, M, A)) break;
+    } else {
+      // The predictor-corrector. Both bubble half-steps go through the one call site of the
+      // pass below, a loop of two that the device compiler keeps rolled: the kernel then
+      // holds one copy of the integrator on the step's path, not two (a small scene's warps
+      // wait a quarter of their time for instructions, docs/performance.md). The first is in
+      // the predictor's phase with no barrier of its own (the predictor takes the same
+      // particles on the same threads), but for a run's first step, whose rates are swept
+      // first at the state after the bubble steps; the second follows each particle's
+      // corrector in the corrector's phase.
+      const bool in_predictor = A.s->have_rates != 0;
+      bool stopped = false, bad = false;
+#if defined(__CUDA_ARCH__)
+#pragma unroll 1
+#endif
+      for (int half = 0; half < 2; ++half) {
+        const bool bubbles = half == 0 ? in_predictor : M.strang;
+        const double tb = half == 0 ? t : t + 0.5 * dt, dtb = half == 0 ? first_dt : 0.5 * dt;
+        ex.pass(M.n, [&](long i) {
+          if (half == 1 && !layer_correct(M, A, i, dt)) bad = true;
+          if (bubbles) layer_bubble<Method>(ex, M, A, i, tb, dtb);
+        });
+        if (half == 1) break;
+        if (!in_predictor && layer_bubbles<Method>(ex, M, A, t, first_dt)) {
+          stopped = true;
+          break;
+        }
+        if (!layer_predict(ex, M, A, dt)) {
+          stopped = true;
+          break;
+        }
+      }
+      if (stopped) break;
+      // This thread's particles were corrected in the pass: their flag, reduced.
+      const bool invalid = ex.any(M.n, [&](long) { return bad; });
+      ex.lead([&] { A.s->invalid = invalid ? 1 : 0; });
+      if (M.strang && layer_bubble_failure(ex, M, A)) break;
     }
     const double t_new = next.lands ? target : t + dt;
     ex.lead([&] {  // read at the loop's head, after the barriers of the step's end

@@ -130,7 +130,7 @@ TEST_CASE("resident layer: a bubble that fails stops both at the same state", "[
   // A budget of a few step attempts per bubble substep (integrator.max_steps) at a tight
   // tolerance makes the bubble at the free end fail after some tens of steps, in the first or
   // the second half-step depending on the budget. The phases take the first half-step in the
-  // predictor's phase (layer_hydro's before) and must then undo the predictor: the clock, the
+  // predictor's phase (before layer_predict) and must then undo the predictor: the clock, the
   // failure and the fields must be the CPU's, which stops before its hydrodynamics. The
   // bubbles' own fields are not compared: the CPU's batch keeps none of a failed call's new
   // states, the phases keep each bubble's (a failed run writes no snapshot of either).
