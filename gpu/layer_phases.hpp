@@ -686,9 +686,7 @@ BUBBLY_HD bool layer_predict(Exec& ex, const LayerModel<Kernel, Medium>& M, cons
 }
 
 /// The predictor-corrector's corrector of particle i; whether its state is admissible.
-template <class Kernel, class Medium>
-BUBBLY_HD bool layer_correct(const LayerModel<Kernel, Medium>&, const LayerArrays& A, long i,
-                             double dt) {
+BUBBLY_HD inline bool layer_correct(const LayerArrays& A, long i, double dt) {
   midpoint_correct(A.x[i], A.v[i], A.x0[i], A.v0[i], A.acc[i], dt, 0.5 * dt);
   A.rho[i] = A.rho0[i] + dt * A.drho[i];
   return sph_admissible(A.rho[i], A.v[i]);
@@ -845,7 +843,7 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
         const bool bubbles = half == 0 ? in_predictor : M.strang;
         const double tb = half == 0 ? t : t + 0.5 * dt, dtb = half == 0 ? first_dt : 0.5 * dt;
         ex.pass(M.n, [&](long i) {
-          if (half == 1 && !layer_correct(M, A, i, dt)) bad = true;
+          if (half == 1 && !layer_correct(A, i, dt)) bad = true;
           if (bubbles) layer_bubble<Method>(ex, M, A, i, tb, dtb);
         });
         if (half == 1) break;

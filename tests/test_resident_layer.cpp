@@ -69,6 +69,20 @@ void check_same(Pair& p, const char* what) {
   }
 }
 
+/// The seed scene's first `steps` steps in the host emulation, with no output time among them
+/// (no synchronisation), and what read(simulation) takes from the run.
+template <class Read>
+auto emulated_seed_steps(const std::vector<std::string>& more, long steps, Read&& read) {
+  std::vector<std::string> keys{"dt_out=1e-3"};
+  keys.insert(keys.end(), more.begin(), more.end());
+  ParticleSimulation s(seed(5e-5, 1e-3, keys));
+  s.emulate_resident_layer();
+  s.run_quiet(steps);
+  REQUIRE(s.scheduler().steps() == steps);
+  REQUIRE(s.resident_layer() != nullptr);
+  return read(s);
+}
+
 }  // namespace
 
 TEST_CASE("resident layer: the seed scene's first 1000 steps, the same bits as the operators",
@@ -217,14 +231,9 @@ TEST_CASE("resident layer: a step takes 5 barriers, a Verlet step 9", "[resident
   // take the plain count each: the difference between runs of 1000 and 500 steps, in which
   // the first step's extra phases, the flush and the end's synchronisation cancel.
   const auto barriers = [](const std::vector<std::string>& more, long steps) {
-    std::vector<std::string> keys{"dt_out=1e-3"};  // no output time in between: no synchronisation
-    keys.insert(keys.end(), more.begin(), more.end());
-    ParticleSimulation s(seed(5e-5, 1e-3, keys));
-    s.emulate_resident_layer();
-    s.run_quiet(steps);
-    REQUIRE(s.scheduler().steps() == steps);
-    REQUIRE(s.resident_layer() != nullptr);
-    return s.resident_layer()->emulated_barriers();
+    return emulated_seed_steps(more, steps, [](const ParticleSimulation& s) {
+      return s.resident_layer()->emulated_barriers();
+    });
   };
   CHECK(barriers({}, 1000) - barriers({}, 500) == 500 * 5);
   const std::vector<std::string> verlet{"sph.time_integrator=\"verlet\"", "sph.cfl=1"};
@@ -240,17 +249,13 @@ TEST_CASE("resident layer: the bubbles' critical path is the slowest particle's 
   // two phases a Strang step, whatever the layer does; dopri5 takes at least 6 a step (7 at a
   // particle's first, then 6 with the last stage reused) and never fewer than the mean.
   const auto path = [](const std::vector<std::string>& more, long steps) {
-    std::vector<std::string> keys{"dt_out=1e-3"};
-    keys.insert(keys.end(), more.begin(), more.end());
-    ParticleSimulation s(seed(5e-5, 1e-3, keys));
-    s.emulate_resident_layer();
-    s.run_quiet(steps);
-    REQUIRE(s.scheduler().steps() == steps);
-    double total = -1.0;
-    for (const auto& [key, value] : s.counters())
-      if (key == "bubble_rhs_evals") total = value;
-    REQUIRE(total > 0.0);
-    return std::pair{s.resident_layer()->emulated_critical_path(), total};
+    return emulated_seed_steps(more, steps, [](const ParticleSimulation& s) {
+      double total = -1.0;
+      for (const auto& [key, value] : s.counters())
+        if (key == "bubble_rhs_evals") total = value;
+      REQUIRE(total > 0.0);
+      return std::pair{s.resident_layer()->emulated_critical_path(), total};
+    });
   };
   const std::vector<std::string> rk4{"integrator.integrator=\"rk4\"", "integrator.fixed_step=1e-6"};
   const auto [rk4_500, rk4_500_total] = path(rk4, 500);
