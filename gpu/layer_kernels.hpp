@@ -25,13 +25,13 @@ void launch_synchronise(const LayerModel<Kernel, IkwParticleSystem>* models,
 /// grid_reduction_slots words of device memory, zeroed before the call; the grid's blocks
 /// into `blocks`.
 template <class Variant, class Kernel>
-cudaError_t launch_run_grid(ode::Method method, const LayerModel<Kernel, IkwParticleSystem>* models,
-                            const LayerArrays* arrays, long n, unsigned long long* slots,
+cudaError_t launch_run_grid(ode::Method method, const LayerModel<Kernel, IkwParticleSystem>& model,
+                            const LayerArrays& arrays, long n, unsigned long long* slots,
                             double target, double t_stop, long max_steps, StepRule rule,
                             unsigned& blocks);
 template <class Variant, class Kernel>
-cudaError_t launch_synchronise_grid(const LayerModel<Kernel, IkwParticleSystem>* models,
-                                    const LayerArrays* arrays, long n, unsigned long long* slots,
+cudaError_t launch_synchronise_grid(const LayerModel<Kernel, IkwParticleSystem>& model,
+                                    const LayerArrays& arrays, long n, unsigned long long* slots,
                                     bool stale);
 
 /// One layer on one thread-block cluster (ClusterExec): `blocks` blocks of `threads` threads.
@@ -42,12 +42,12 @@ struct ClusterShape {
 /// The same as launch_run_grid on one cluster of `shape`.
 template <class Variant, class Kernel>
 cudaError_t launch_run_cluster(ode::Method method,
-                               const LayerModel<Kernel, IkwParticleSystem>* models,
-                               const LayerArrays* arrays, ClusterShape shape, double target,
+                               const LayerModel<Kernel, IkwParticleSystem>& model,
+                               const LayerArrays& arrays, ClusterShape shape, double target,
                                double t_stop, long max_steps, StepRule rule);
 template <class Variant, class Kernel>
-cudaError_t launch_synchronise_cluster(const LayerModel<Kernel, IkwParticleSystem>* models,
-                                       const LayerArrays* arrays, ClusterShape shape, bool stale);
+cudaError_t launch_synchronise_cluster(const LayerModel<Kernel, IkwParticleSystem>& model,
+                                       const LayerArrays& arrays, ClusterShape shape, bool stale);
 /// Whether one cluster of `shape` of the method's layer kernel can be resident on the device.
 template <class Variant, class Kernel>
 cudaError_t cluster_shape_fits(ode::Method method, ClusterShape shape, bool& fits);

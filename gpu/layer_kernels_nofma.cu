@@ -11,17 +11,17 @@ template void launch_synchronise<NoFusedMultiplyAdd, CubicSpline<1>>(
     const LayerModel<CubicSpline<1>, IkwParticleSystem>*, const LayerArrays*, int, bool);
 
 template cudaError_t launch_run_grid<NoFusedMultiplyAdd, CubicSpline<1>>(
-    ode::Method, const LayerModel<CubicSpline<1>, IkwParticleSystem>*, const LayerArrays*, long,
+    ode::Method, const LayerModel<CubicSpline<1>, IkwParticleSystem>&, const LayerArrays&, long,
     unsigned long long*, double, double, long, StepRule, unsigned&);
 template cudaError_t launch_synchronise_grid<NoFusedMultiplyAdd, CubicSpline<1>>(
-    const LayerModel<CubicSpline<1>, IkwParticleSystem>*, const LayerArrays*, long,
+    const LayerModel<CubicSpline<1>, IkwParticleSystem>&, const LayerArrays&, long,
     unsigned long long*, bool);
 
 template cudaError_t launch_run_cluster<NoFusedMultiplyAdd, CubicSpline<1>>(
-    ode::Method, const LayerModel<CubicSpline<1>, IkwParticleSystem>*, const LayerArrays*,
+    ode::Method, const LayerModel<CubicSpline<1>, IkwParticleSystem>&, const LayerArrays&,
     ClusterShape, double, double, long, StepRule);
 template cudaError_t launch_synchronise_cluster<NoFusedMultiplyAdd, CubicSpline<1>>(
-    const LayerModel<CubicSpline<1>, IkwParticleSystem>*, const LayerArrays*, ClusterShape, bool);
+    const LayerModel<CubicSpline<1>, IkwParticleSystem>&, const LayerArrays&, ClusterShape, bool);
 template cudaError_t cluster_shape_fits<NoFusedMultiplyAdd, CubicSpline<1>>(ode::Method,
                                                                             ClusterShape, bool&);
 

@@ -32,25 +32,30 @@ __global__ void __launch_bounds__(layer_block_size)
   layer_synchronise(ex, models[blockIdx.x], arrays[blockIdx.x], stale);
 }
 
+// The single layer's kernels take its model and array table by value (__grid_constant__): the
+// parameters sit in the constant bank, which the instructions read as operands, so that the
+// constants and the arrays' addresses are not loads through the L1 cache, which a phase's
+// barrier (acquire at grid or cluster scope) leaves to be refilled from L2 at every phase's
+// start. An ensemble's blocks each index their own (models[blockIdx.x]).
 template <class Variant, class Method, class Kernel, class Medium>
 __global__ void __launch_bounds__(layer_block_size)
-    run_layer_grid_kernel(const LayerModel<Kernel, Medium>* __restrict__ models,
-                          const LayerArrays* __restrict__ arrays, unsigned long long* slots,
+    run_layer_grid_kernel(const __grid_constant__ LayerModel<Kernel, Medium> model,
+                          const __grid_constant__ LayerArrays arrays, unsigned long long* slots,
                           double target, double t_stop, long max_steps, StepRule rule) {
   __shared__ double shared[block_reduction_doubles];
   GridExec ex{shared, slots};
-  ex.time_phases(arrays[0].s, GridExec::is_lead());
-  layer_run_to<Method>(ex, models[0], arrays[0], target, t_stop, max_steps, rule);
+  ex.time_phases(arrays.s, GridExec::is_lead());
+  layer_run_to<Method>(ex, model, arrays, target, t_stop, max_steps, rule);
 }
 
 template <class Variant, class Kernel, class Medium>
 __global__ void __launch_bounds__(layer_block_size)
-    synchronise_layer_grid_kernel(const LayerModel<Kernel, Medium>* __restrict__ models,
-                                  const LayerArrays* __restrict__ arrays, unsigned long long* slots,
-                                  bool stale) {
+    synchronise_layer_grid_kernel(const __grid_constant__ LayerModel<Kernel, Medium> model,
+                                  const __grid_constant__ LayerArrays arrays,
+                                  unsigned long long* slots, bool stale) {
   __shared__ double shared[block_reduction_doubles];
   GridExec ex{shared, slots};
-  layer_synchronise(ex, models[0], arrays[0], stale);
+  layer_synchronise(ex, model, arrays, stale);
 }
 
 static_assert(cluster_max_blocks * cluster_block_size / 32 <= cluster_max_warps,
@@ -58,25 +63,25 @@ static_assert(cluster_max_blocks * cluster_block_size / 32 <= cluster_max_warps,
 
 template <class Variant, class Method, class Kernel, class Medium>
 __global__ void __launch_bounds__(cluster_block_size)
-    run_layer_cluster_kernel(const LayerModel<Kernel, Medium>* __restrict__ models,
-                             const LayerArrays* __restrict__ arrays, double target, double t_stop,
-                             long max_steps, StepRule rule) {
+    run_layer_cluster_kernel(const __grid_constant__ LayerModel<Kernel, Medium> model,
+                             const __grid_constant__ LayerArrays arrays, double target,
+                             double t_stop, long max_steps, StepRule rule) {
   __shared__ double shared[cluster_reduction_doubles];
   ClusterExec ex{shared};
   ClusterExec::barrier();  // every block running before any writes into its shared memory
-  ex.time_phases(arrays[0].s, ClusterExec::is_lead());
-  layer_run_to<Method>(ex, models[0], arrays[0], target, t_stop, max_steps, rule);
+  ex.time_phases(arrays.s, ClusterExec::is_lead());
+  layer_run_to<Method>(ex, model, arrays, target, t_stop, max_steps, rule);
   ClusterExec::barrier();  // none leaves while another may still write into its shared memory
 }
 
 template <class Variant, class Kernel, class Medium>
 __global__ void __launch_bounds__(cluster_block_size)
-    synchronise_layer_cluster_kernel(const LayerModel<Kernel, Medium>* __restrict__ models,
-                                     const LayerArrays* __restrict__ arrays, bool stale) {
+    synchronise_layer_cluster_kernel(const __grid_constant__ LayerModel<Kernel, Medium> model,
+                                     const __grid_constant__ LayerArrays arrays, bool stale) {
   __shared__ double shared[cluster_reduction_doubles];
   ClusterExec ex{shared};
   ClusterExec::barrier();
-  layer_synchronise(ex, models[0], arrays[0], stale);
+  layer_synchronise(ex, model, arrays, stale);
   ClusterExec::barrier();
 }
 
@@ -101,11 +106,13 @@ cudaError_t launch_cooperative(KernelFn kernel, long n, void** args,
 }
 
 template <class Variant, class Kernel>
-cudaError_t launch_run_grid(ode::Method method, const LayerModel<Kernel, IkwParticleSystem>* models,
-                            const LayerArrays* arrays, long n, unsigned long long* slots,
+cudaError_t launch_run_grid(ode::Method method, const LayerModel<Kernel, IkwParticleSystem>& model,
+                            const LayerArrays& arrays, long n, unsigned long long* slots,
                             double target, double t_stop, long max_steps, StepRule rule,
                             unsigned& blocks) {
-  void* args[] = {&models, &arrays, &slots, &target, &t_stop, &max_steps, &rule};
+  LayerModel<Kernel, IkwParticleSystem> model_value = model;  // for the arguments' addresses
+  LayerArrays arrays_value = arrays;
+  void* args[] = {&model_value, &arrays_value, &slots, &target, &t_stop, &max_steps, &rule};
   switch (method) {
     case ode::Method::dopri5:
       return launch_cooperative(
@@ -124,10 +131,12 @@ cudaError_t launch_run_grid(ode::Method method, const LayerModel<Kernel, IkwPart
 }
 
 template <class Variant, class Kernel>
-cudaError_t launch_synchronise_grid(const LayerModel<Kernel, IkwParticleSystem>* models,
-                                    const LayerArrays* arrays, long n, unsigned long long* slots,
+cudaError_t launch_synchronise_grid(const LayerModel<Kernel, IkwParticleSystem>& model,
+                                    const LayerArrays& arrays, long n, unsigned long long* slots,
                                     bool stale) {
-  void* args[] = {&models, &arrays, &slots, &stale};
+  LayerModel<Kernel, IkwParticleSystem> model_value = model;
+  LayerArrays arrays_value = arrays;
+  void* args[] = {&model_value, &arrays_value, &slots, &stale};
   return launch_cooperative(synchronise_layer_grid_kernel<Variant, Kernel, IkwParticleSystem>, n,
                             args);
 }
@@ -178,21 +187,21 @@ cudaError_t cluster_fits(void (*kernel)(Params...), ClusterShape shape, bool& fi
 
 template <class Variant, class Kernel>
 cudaError_t launch_run_cluster(ode::Method method,
-                               const LayerModel<Kernel, IkwParticleSystem>* models,
-                               const LayerArrays* arrays, ClusterShape shape, double target,
+                               const LayerModel<Kernel, IkwParticleSystem>& model,
+                               const LayerArrays& arrays, ClusterShape shape, double target,
                                double t_stop, long max_steps, StepRule rule) {
   switch (method) {
     case ode::Method::dopri5:
       return launch_as_cluster(
-          run_layer_cluster_kernel<Variant, ode::Dopri5, Kernel, IkwParticleSystem>, shape, models,
+          run_layer_cluster_kernel<Variant, ode::Dopri5, Kernel, IkwParticleSystem>, shape, model,
           arrays, target, t_stop, max_steps, rule);
     case ode::Method::rosenbrock:
       return launch_as_cluster(
           run_layer_cluster_kernel<Variant, ode::Rosenbrock, Kernel, IkwParticleSystem>, shape,
-          models, arrays, target, t_stop, max_steps, rule);
+          model, arrays, target, t_stop, max_steps, rule);
     case ode::Method::rk4:
       return launch_as_cluster(
-          run_layer_cluster_kernel<Variant, ode::Rk4, Kernel, IkwParticleSystem>, shape, models,
+          run_layer_cluster_kernel<Variant, ode::Rk4, Kernel, IkwParticleSystem>, shape, model,
           arrays, target, t_stop, max_steps, rule);
     case ode::Method::cvode:
       break;  // refused by the caller
@@ -201,10 +210,10 @@ cudaError_t launch_run_cluster(ode::Method method,
 }
 
 template <class Variant, class Kernel>
-cudaError_t launch_synchronise_cluster(const LayerModel<Kernel, IkwParticleSystem>* models,
-                                       const LayerArrays* arrays, ClusterShape shape, bool stale) {
+cudaError_t launch_synchronise_cluster(const LayerModel<Kernel, IkwParticleSystem>& model,
+                                       const LayerArrays& arrays, ClusterShape shape, bool stale) {
   return launch_as_cluster(synchronise_layer_cluster_kernel<Variant, Kernel, IkwParticleSystem>,
-                           shape, models, arrays, stale);
+                           shape, model, arrays, stale);
 }
 
 template <class Variant, class Kernel>

@@ -243,18 +243,18 @@ void DeviceLayers<Kernel>::run_to(ode::Method method, double target, double t_st
           "clearing the slots");
     const long n = d.models[0].n;
     check(d.fma ? detail::launch_run_grid<detail::FusedMultiplyAdd, Kernel>(
-                      method, d.d_models, d.d_arrays, n, d.slots, target, t_stop, max_steps, rule,
+                      method, d.models[0], d.arrays[0], n, d.slots, target, t_stop, max_steps, rule,
                       d.blocks)
                 : detail::launch_run_grid<detail::NoFusedMultiplyAdd, Kernel>(
-                      method, d.d_models, d.d_arrays, n, d.slots, target, t_stop, max_steps, rule,
+                      method, d.models[0], d.arrays[0], n, d.slots, target, t_stop, max_steps, rule,
                       d.blocks),
           "launching the layer kernel (cooperative grid)");
     d.threads = layer_block_size;
   } else if (d.cluster()) {
     check(d.fma ? detail::launch_run_cluster<detail::FusedMultiplyAdd, Kernel>(
-                      method, d.d_models, d.d_arrays, d.shape, target, t_stop, max_steps, rule)
+                      method, d.models[0], d.arrays[0], d.shape, target, t_stop, max_steps, rule)
                 : detail::launch_run_cluster<detail::NoFusedMultiplyAdd, Kernel>(
-                      method, d.d_models, d.d_arrays, d.shape, target, t_stop, max_steps, rule),
+                      method, d.models[0], d.arrays[0], d.shape, target, t_stop, max_steps, rule),
           "launching the layer kernel (cluster)");
     d.blocks = d.shape.blocks;
     d.threads = d.shape.threads;
@@ -286,15 +286,15 @@ void DeviceLayers<Kernel>::synchronise(bool stale) {
           "clearing the slots");
     const long n = d.models[0].n;
     check(d.fma ? detail::launch_synchronise_grid<detail::FusedMultiplyAdd, Kernel>(
-                      d.d_models, d.d_arrays, n, d.slots, stale)
+                      d.models[0], d.arrays[0], n, d.slots, stale)
                 : detail::launch_synchronise_grid<detail::NoFusedMultiplyAdd, Kernel>(
-                      d.d_models, d.d_arrays, n, d.slots, stale),
+                      d.models[0], d.arrays[0], n, d.slots, stale),
           "launching the synchronise kernel (cooperative grid)");
   } else if (d.cluster()) {
     check(d.fma ? detail::launch_synchronise_cluster<detail::FusedMultiplyAdd, Kernel>(
-                      d.d_models, d.d_arrays, d.shape, stale)
+                      d.models[0], d.arrays[0], d.shape, stale)
                 : detail::launch_synchronise_cluster<detail::NoFusedMultiplyAdd, Kernel>(
-                      d.d_models, d.d_arrays, d.shape, stale),
+                      d.models[0], d.arrays[0], d.shape, stale),
           "launching the synchronise kernel (cluster)");
   } else if (d.fma) {
     detail::launch_synchronise<detail::FusedMultiplyAdd, Kernel>(d.d_models, d.d_arrays, count(),
