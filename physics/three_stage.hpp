@@ -55,8 +55,9 @@ BUBBLY_HD inline double cell_concentration_rate(double K, double x_lo, double v_
 /// which no step size survives. p is the root of a monotonic function, found by Newton's method
 /// in log p safeguarded by bisection, from the guess p_start (the particle's last pressure).
 struct FoamState {
-  double p;  ///< common pressure of gas and liquid, Pa
-  double K;  ///< gas volume fraction
+  double p;         ///< common pressure of gas and liquid, Pa
+  double K;         ///< gas volume fraction
+  int evaluations;  ///< of the function: the closure's cost, which a GPU phase waits for
 };
 
 BUBBLY_HD inline FoamState foam_equilibrium(const Tait& t, const VoidGas& g, double rho,
@@ -76,14 +77,24 @@ BUBBLY_HD inline FoamState foam_equilibrium(const Tait& t, const VoidGas& g, dou
   // The liquid's tension limit p_ref - B < 0 is never reached: p > 0 throughout.
   double lo = std::log(1e-6), hi = std::log(1e12);
   double s = p_start > 1e-6 && p_start < 1e12 ? std::log(p_start) : std::log(g.p_g0);
-  for (int k = 0; k < 200; ++k) {
+  int k = 0;
+  while (k < 200) {
     double d;
     const double fs = f(s, d);
+    ++k;
     if (fs > 0.0)
       lo = s;
     else
       hi = s;
     double next = s - fs / d;
+    // A Newton step below the tolerance is the answer, taken before the bracket is checked:
+    // such a step may round to s itself, which is an end of the bracket, and bisecting then
+    // would throw the converged root away for the middle of what may still be the initial
+    // bracket (1e-6 ... 1e12 Pa), a score of iterations to come back.
+    if (std::abs(next - s) < 1e-14) {
+      s = next;
+      break;
+    }
     if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
     if (std::abs(next - s) < 1e-14 || hi - lo < 1e-14) {
       s = next;
@@ -91,7 +102,7 @@ BUBBLY_HD inline FoamState foam_equilibrium(const Tait& t, const VoidGas& g, dou
     }
     s = next;
   }
-  return {std::exp(s), rho * gas_volume(s)};
+  return {std::exp(s), rho * gas_volume(s), k};
 }
 
 /// Stage 3 laws: after the particle has lost its last neighbour, K grows "by inertia" from K3

@@ -9,8 +9,8 @@ Debian's python3 alone.
 
     scripts/ncu_fp64.py OUT_DIR [PARTICLE_STEPS [COPY_BANDWIDTH_B_PER_S]]
 
-PARTICLE_STEPS: the profiled launch's steps times its particles (default: summary.json's, for
-a run of one launch); COPY_BANDWIDTH: bench layer's layer_copy_bandwidth (default 3.00e12, the
+PARTICLE_STEPS: the profiled launch's steps times its particles (- or left out: summary.json's,
+for a run of one launch); COPY_BANDWIDTH: bench layer's layer_copy_bandwidth (default 3.00e12, the
 H100's of docs/performance.md).
 """
 import csv
@@ -34,7 +34,7 @@ def main():
     if len(rows) != 3:
         sys.exit(f"{out}/raw.csv: expected one profiled kernel, found {len(rows) - 2}")
     m = {h: number(v) for h, v in zip(rows[0], rows[2])}
-    if len(sys.argv) > 2:
+    if len(sys.argv) > 2 and sys.argv[2] != "-":
         particle_steps = float(sys.argv[2])
     else:
         s = json.load(open(os.path.join(out, "summary.json")))
@@ -60,6 +60,12 @@ def main():
     print(f"FP64 pipes busy {100 * busy:.2f}% of the kernel's time (every SM)")
     print(f"FP64 roof: {roof:.3g} particle-steps/s; memory floor at {bandwidth:.3g} B/s: "
           f"{floor:.3g}; the roof is {100 * roof / floor:.1f}% of the floor")
+    # The adds, multiplies and FMAs alone at one per FP64 lane per cycle on every SM: the roof
+    # were every other FP64-pipe instruction (compares, conversions) gone and no lane idle.
+    lanes = m["sm__sass_thread_inst_executed_op_dfma_pred_on.sum.peak_sustained"]
+    ideal = lanes * m["smsp__cycles_elapsed.avg.per_second"] * 1e9 / fp64
+    print(f"the adds, multiplies and FMAs alone at {lanes:.0f} a cycle: {ideal:.3g} "
+          f"particle-steps/s, {100 * ideal / floor:.1f}% of the floor")
     print(f"the kernel reaches {100 * achieved / roof:.1f}% of its FP64 roof")
 
 

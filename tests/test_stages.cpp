@@ -8,6 +8,8 @@
 #include <sstream>
 
 #include "framework/gas_phase.hpp"
+#include "physics/ikw_particle.hpp"
+#include "physics/three_stage.hpp"
 #include "support.hpp"
 
 using namespace bubbly;
@@ -265,4 +267,36 @@ TEST_CASE("the kinematic stage-3 rate of the seed layer does not depend on the s
       t_coarse, coarse, t_fine, fine);
   CHECK(coarse > 0.0);
   CHECK(coarse == Approx(fine).epsilon(0.05));
+}
+
+TEST_CASE("the foam's pressure: the root of its mixture equation in a few Newton steps",
+          "[stages]") {
+  // Model (1) with the particle's own gas (physics/three_stage.hpp): p solves
+  //     1/rho = 1/rho_l(p) + (K0/rho1) (p_g0/p)^(1/gamma)
+  // with the Tait liquid rho_l(p) = rho0 (1 + (p - p_ref)/B)^(1/n). The check is that
+  // equation, written here with std::pow: its residual changes sign across the answer. The
+  // starts are a little off the root on either side, as a particle's last pressure is; from
+  // such starts Newton's method converges quadratically, and the solver once took up to 43
+  // evaluations there (a converged step that rounded to the bracket's end was bisected).
+  const IkwParams seed;
+  const Tait t = Tait::from(seed.liquid);
+  const VoidGas gas{equilibrium_gas_pressure(seed.wall, seed.p1, seed.R0), seed.K0,
+                    ikw_initial_density(seed), seed.gamma};
+  auto residual = [&](double rho, double p) {
+    const double rho_l = t.rho0 * std::pow(1.0 + (p - t.p_ref) / t.B, 1.0 / t.n);
+    return 1.0 / rho_l + gas.K0 / gas.rho1 * std::pow(gas.p_g0 / p, 1.0 / gas.gamma) - 1.0 / rho;
+  };
+  // Expanded foam (K 0.2 to 0.9) and foam struck back nearly to the liquid (K 1e-3, 4e-4).
+  for (double rho : {799.0, 700.0, 100.0, 999.0, 1000.5}) {
+    const double root = foam_equilibrium(t, gas, rho, 263.0).p;
+    for (double off : {0.9, 0.99, 0.999, 1.001, 1.01, 1.1}) {
+      INFO("rho " << rho << " kg/m^3, start " << off << " p");
+      const FoamState f = foam_equilibrium(t, gas, rho, off * root);
+      CHECK(f.evaluations <= 8);
+      CHECK(residual(rho, f.p * (1.0 - 1e-12)) > 0.0);
+      CHECK(residual(rho, f.p * (1.0 + 1e-12)) < 0.0);
+      CHECK(f.K == Approx(rho * gas.K0 / gas.rho1 * std::pow(gas.p_g0 / f.p, 1.0 / gas.gamma))
+                       .epsilon(1e-12));
+    }
+  }
 }
