@@ -59,6 +59,8 @@ struct ResidentLayer::Engine {
   unsigned long long host_barriers = 0;  ///< the emulation's (gpu::HostExec::barriers)
   /// The emulation's bubble critical path (gpu::HostExec::critical_rhs, bubble_phases).
   unsigned long long host_critical_rhs = 0, host_bubble_phases = 0;
+  /// The same for the foam's closures (gpu::HostExec::critical_foam, foam_phases).
+  unsigned long long host_critical_foam = 0, host_foam_phases = 0;
 };
 
 namespace {
@@ -170,6 +172,11 @@ class EngineFor final : public ResidentLayer::Engine {
       // what the device's phases would wait for in the bubbles.
       out.emplace_back("emulated_bubble_phases", static_cast<double>(host_bubble_phases));
       out.emplace_back("emulated_bubble_rhs_critical", static_cast<double>(host_critical_rhs));
+    }
+    if (scalars_.time_phases && host_foam_phases > 0) {
+      out.emplace_back("emulated_foam_phases", static_cast<double>(host_foam_phases));
+      out.emplace_back("emulated_foam_evaluations_critical",
+                       static_cast<double>(host_critical_foam));
     }
 #ifdef BUBBLY_HAVE_CUDA
     if (!device_ || device_->launch_blocks() == 0) return;
@@ -337,6 +344,8 @@ class EngineFor final : public ResidentLayer::Engine {
     host_barriers += ex.barriers;
     host_critical_rhs += ex.critical_rhs;
     host_bubble_phases += ex.bubble_phases;
+    host_critical_foam += ex.critical_foam;
+    host_foam_phases += ex.foam_phases;
     const auto recorded = static_cast<std::size_t>(scalars_.event_count);
     events_.insert(events_.end(), host_events_.begin(),
                    host_events_.begin() + static_cast<long>(recorded));
@@ -444,7 +453,8 @@ double ResidentLayer::run_seconds() const { return engine_->seconds; }
 
 unsigned long long ResidentLayer::emulated_barriers() const { return engine_->host_barriers; }
 ResidentLayer::CriticalPath ResidentLayer::emulated_critical_path() const {
-  return {engine_->host_critical_rhs, engine_->host_bubble_phases};
+  return {engine_->host_critical_rhs, engine_->host_bubble_phases, engine_->host_critical_foam,
+          engine_->host_foam_phases};
 }
 
 void ResidentLayer::counters(Sums& out) const { engine_->counters(out); }

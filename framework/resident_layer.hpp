@@ -48,10 +48,14 @@ class ResidentLayer final : public Stepper {
   /// The bubbles' critical path in the emulation (gpu::HostExec::critical_rhs): over the
   /// phases that stepped bubbles, the most right-hand sides one particle took in each, summed.
   /// Also in the counters as "emulated_bubble_rhs_critical" and "emulated_bubble_phases"
-  /// with BUBBLY_GPU_PHASE_TIMES=1.
+  /// with BUBBLY_GPU_PHASE_TIMES=1. The same for the foam's closure, an iteration
+  /// (gpu::HostExec::critical_foam): "emulated_foam_evaluations_critical" and
+  /// "emulated_foam_phases".
   struct CriticalPath {
-    unsigned long long rhs = 0;     ///< summed over the phases
-    unsigned long long phases = 0;  ///< phases that stepped bubbles
+    unsigned long long rhs = 0;               ///< summed over the phases
+    unsigned long long phases = 0;            ///< phases that stepped bubbles
+    unsigned long long foam_evaluations = 0;  ///< summed over the phases
+    unsigned long long foam_phases = 0;       ///< phases that closed a foam particle
   };
   CriticalPath emulated_critical_path() const;
   /// The device's blocks and threads per block of the last launch ("gpu_blocks",

@@ -97,6 +97,7 @@ struct DeviceCounters {
     for (int k = 0; k < layer_stat_count; ++k)
       if (counts[k]) atomicAdd(totals + k, counts[k]), counts[k] = 0;
   }
+  __device__ void closure_evaluations(int) {}  // HostExec's diagnostic
   __device__ unsigned long long increment(unsigned long long* counter) {
     return atomicAdd(counter, 1ull);
   }

@@ -182,10 +182,20 @@ struct HostExec {
   /// right-hand sides in a row, not the total's share of one thread.
   unsigned long long critical_rhs = 0, bubble_phases = 0;
   unsigned long long phase_rhs = 0;  ///< the current phase's most, so far
+  /// The same for the foam's closure, an iteration (foam_equilibrium): in each phase that
+  /// closed a foam particle, the most evaluations one closure took, summed over those phases
+  /// (foam_phases).
+  unsigned long long critical_foam = 0, foam_phases = 0;
+  unsigned long long phase_foam = 0;
   void end_phase() {
     ++barriers;
     if (phase_rhs > 0) critical_rhs += phase_rhs, ++bubble_phases;
-    phase_rhs = 0;
+    if (phase_foam > 0) critical_foam += phase_foam, ++foam_phases;
+    phase_rhs = phase_foam = 0;
+  }
+  void closure_evaluations(int k) {
+    if (static_cast<unsigned long long>(k) > phase_foam)
+      phase_foam = static_cast<unsigned long long>(k);
   }
   template <class F>
   void for_each(long n, F&& f) {
@@ -291,11 +301,13 @@ BUBBLY_HD void transposition_sort(Exec& ex, int* order, long n, Less less) {
 
 }  // namespace detail
 
-/// The closure of particle i at its state (ThreeStageClosure::evaluate_one).
-template <class Kernel, class Medium>
-BUBBLY_HD inline void layer_closure(const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
-                                    long i) {
+/// The closure of particle i at its state (ThreeStageClosure::evaluate_one); the foam's
+/// evaluations go to the executor (HostExec's critical path of the closures).
+template <class Exec, class Kernel, class Medium>
+BUBBLY_HD inline void layer_closure(Exec& ex, const LayerModel<Kernel, Medium>& M,
+                                    const LayerArrays& A, long i) {
   const ThreeStagePoint q = three_stage_point(M.law, A.stage[i], A.rho[i], A.R[i], A.p[i], A.K[i]);
+  ex.closure_evaluations(q.evaluations);
   A.K[i] = q.K;
   A.p[i] = q.p;
   A.c[i] = q.c;
@@ -323,7 +335,7 @@ BUBBLY_HD inline void layer_switch_stage(Exec& ex, const LayerModel<Kernel, Medi
     A.t3[i] = t;
   }
   if (to == stage_foam) A.entered[i] = 1;
-  layer_closure(M, A, i);
+  layer_closure(ex, M, A, i);
   const unsigned long long slot = ex.increment(&A.s->event_count);
   if (slot < static_cast<unsigned long long>(A.event_capacity))
     A.events[slot] = {step,     loop,  static_cast<int>(i), t, from, to, K_before, A.K[i],
@@ -396,10 +408,10 @@ BUBBLY_HD inline MaxPair no_positions() { return {-INFINITY, -INFINITY}; }
 
 /// The pressure of particle i at its state for a momentum sweep (SphHydro::prepare_momentum):
 /// the closure and P/rho^2; returns its signal speed.
-template <class Kernel, class Medium>
-BUBBLY_HD inline double layer_prepare_one(const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
-                                          long i) {
-  layer_closure(M, A, i);
+template <class Exec, class Kernel, class Medium>
+BUBBLY_HD inline double layer_prepare_one(Exec& ex, const LayerModel<Kernel, Medium>& M,
+                                          const LayerArrays& A, long i) {
+  layer_closure(ex, M, A, i);
   const double inv_rho2 = 1.0 / (A.rho[i] * A.rho[i]);
   A.pr2[i] = (A.p[i] - M.pressure_reference) * inv_rho2;
   A.inv_rho2[i] = inv_rho2;
@@ -441,7 +453,7 @@ BUBBLY_HD void layer_cells(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
     const int i = A.by_cell[s], ci = cell(i);
     A.cell[i] = ci;
     double c = 0.0;
-    if constexpr (Prepare) c = layer_prepare_one(M, A, i);
+    if constexpr (Prepare) c = layer_prepare_one(ex, M, A, i);
     const int j = s + 1 < n ? A.by_cell[s + 1] : -1;
     return MaxPair{j >= 0 && before(cell(j), j, ci, i) ? 1.0 : 0.0, c};
   });
@@ -712,7 +724,7 @@ BUBBLY_HD double layer_finish_gas(Exec& ex, const LayerModel<Kernel, Medium>& M,
   const double weight = rate_filter_weight(t - A.s->t_last, M.rate_window);
   const MaxPair first = ex.max_pair(n, {0.0, 0.0}, [&](long i) {
     if (A.entered[i] == 2) A.entered[i] = 1;  // came back at the last step: filter from now
-    layer_closure(M, A, i);
+    layer_closure(ex, M, A, i);
     if (leaves_bubbles(A.stage[i], A.K[i], M.K_switch))
       layer_switch_stage(ex, M, A, i, stage_foam, t, step, 0);
     const double stage = A.stage[i];
@@ -882,8 +894,8 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
 template <class Exec, class Kernel, class Medium>
 BUBBLY_HD void layer_synchronise(Exec& ex, const LayerModel<Kernel, Medium>& M,
                                  const LayerArrays& A, bool stale) {
-  ex.for_each(M.n, [&](long i) { layer_closure(M, A, i); });
-  if (stale) ex.for_each(M.n, [&](long i) { layer_closure(M, A, i); });
+  ex.for_each(M.n, [&](long i) { layer_closure(ex, M, A, i); });
+  if (stale) ex.for_each(M.n, [&](long i) { layer_closure(ex, M, A, i); });
 }
 
 }  // namespace bubbly::gpu

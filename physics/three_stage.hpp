@@ -170,6 +170,7 @@ struct ThreeStageLaw {
 /// step bound, and the gas pressure.
 struct ThreeStagePoint {
   double K, p, c, p_gas;
+  int evaluations = 0;  ///< of the foam's equation (foam_equilibrium); 0: a closed form
 };
 
 /// The closure of one particle of stage `stage` with density rho and bubble radius R (stage 1,
@@ -196,7 +197,7 @@ BUBBLY_HD inline ThreeStagePoint three_stage_point(const ThreeStageLaw<Medium>& 
     VoidGas gas = law.void_gas;
     gas.K0 *= content;
     const FoamState f = foam_equilibrium(t, gas, rho, p_last);
-    return {f.K, f.p, tait_sound_speed(t, rho / (1.0 - f.K)) / (1.0 - f.K), f.p};
+    return {f.K, f.p, tait_sound_speed(t, rho / (1.0 - f.K)) / (1.0 - f.K), f.p, f.evaluations};
   }
   const double K = stage == stage_foam ? model1_concentration(rho, t.rho0) : K_last;
   double p, c;

@@ -272,6 +272,25 @@ TEST_CASE("resident layer: the bubbles' critical path is the slowest particle's 
   CHECK(critical >= (d_1000_total - d_500_total) / 1000.0);
 }
 
+TEST_CASE("resident layer: the foam's closures wait on a few Newton steps, not a bisection",
+          "[resident]") {
+  // The foam's closure is an iteration (foam_equilibrium) from the particle's last pressure,
+  // which a step moves little: Newton's method converges quadratically from there, in 3 to 8
+  // evaluations from starts 0.1% to 10% off the root (tests/test_stages.cpp). The emulation
+  // sums, over the phases that close foam particles, the most evaluations one closure took:
+  // the device's phases wait that long for the slowest. The seed layer at L/100 to 0.3 ms
+  // has foam from the reflection on. A converged step taken for one outside the bracket and
+  // bisected (the solver before 337e536) took a score of evaluations to come back.
+  ParticleSimulation s(seed(5e-4, 3e-4, {"dt_out=1e-6", "bubble.ring_phase=0"}));
+  s.emulate_resident_layer();
+  s.run_quiet();
+  const auto path = s.resident_layer()->emulated_critical_path();
+  INFO("foam phases " << path.foam_phases << ", evaluations " << path.foam_evaluations);
+  REQUIRE(path.foam_phases > 100);
+  CHECK(path.foam_evaluations <= 8 * path.foam_phases);
+  CHECK(path.foam_evaluations >= path.foam_phases);
+}
+
 TEST_CASE("resident layer: what it does not carry is refused, naming the key", "[resident]") {
   auto refusal = [](const std::vector<std::string>& more) {
     try {
