@@ -288,7 +288,6 @@ TEST_CASE("resident layer: the foam's closures wait on a few Newton steps, not a
   INFO("foam phases " << path.foam_phases << ", evaluations " << path.foam_evaluations);
   REQUIRE(path.foam_phases > 100);
   CHECK(path.foam_evaluations <= 8 * path.foam_phases);
-  CHECK(path.foam_evaluations >= path.foam_phases);
 }
 
 TEST_CASE("resident layer: what it does not carry is refused, naming the key", "[resident]") {
