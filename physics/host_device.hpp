@@ -7,3 +7,26 @@
 #else
 #define BUBBLY_HD
 #endif
+
+// Loop pragmas for code both compilers take. BUBBLY_ROLLED_ON_DEVICE: the device compiler
+// keeps the loop rolled (one copy of its body in the kernel: fewer instructions to fetch) and
+// the host's unrolls it (constant indices fold). BUBBLY_UNROLLED: unrolled by both (its index
+// picks registers).
+#if defined(__CUDA_ARCH__)
+#define BUBBLY_ROLLED_ON_DEVICE _Pragma("unroll 1")
+#define BUBBLY_UNROLLED _Pragma("unroll")
+#elif defined(__CUDACC__)
+// nvcc's host pass: its front end knows no GCC pragma and GCC no CUDA one; its host code
+// (the device's emulation) is left to the host compiler.
+#define BUBBLY_ROLLED_ON_DEVICE
+#define BUBBLY_UNROLLED
+#elif defined(__clang__)
+#define BUBBLY_ROLLED_ON_DEVICE _Pragma("unroll")
+#define BUBBLY_UNROLLED _Pragma("unroll")
+#elif defined(__GNUC__)
+#define BUBBLY_ROLLED_ON_DEVICE _Pragma("GCC unroll 8")
+#define BUBBLY_UNROLLED _Pragma("GCC unroll 8")
+#else
+#define BUBBLY_ROLLED_ON_DEVICE
+#define BUBBLY_UNROLLED
+#endif

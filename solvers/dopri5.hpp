@@ -12,21 +12,47 @@ namespace bubbly::ode {
 
 namespace detail {
 
+// The stage rows of the Dormand-Prince tableau (the coefficients below, in
+// Dopri5Stepper), k2 ... k7, and their nodes; one list for the host's table and the device's
+// constant bank.
+// clang-format off
+#define BUBBLY_DOPRI5_STAGE_WEIGHTS                                                       \
+  {{1.0 / 5, 0, 0, 0, 0, 0},                                                              \
+   {3.0 / 40, 9.0 / 40, 0, 0, 0, 0},                                                      \
+   {44.0 / 45, -56.0 / 15, 32.0 / 9, 0, 0, 0},                                            \
+   {19372.0 / 6561, -25360.0 / 2187, 64448.0 / 6561, -212.0 / 729, 0, 0},                 \
+   {9017.0 / 3168, -355.0 / 33, 46732.0 / 5247, 49.0 / 176, -5103.0 / 18656, 0},          \
+   {35.0 / 384, 0, 500.0 / 1113, 125.0 / 192, -2187.0 / 6784, 11.0 / 84}}
+#define BUBBLY_DOPRI5_STAGE_NODES {1.0 / 5, 3.0 / 10, 4.0 / 5, 8.0 / 9, 1.0, 1.0}
+// clang-format on
+inline constexpr double dopri5_stage_weights[6][6] = BUBBLY_DOPRI5_STAGE_WEIGHTS;
+inline constexpr double dopri5_stage_nodes[6] = BUBBLY_DOPRI5_STAGE_NODES;
+#if defined(__CUDACC__)
+static __constant__ double dopri5_stage_weights_device[6][6] = BUBBLY_DOPRI5_STAGE_WEIGHTS;
+static __constant__ double dopri5_stage_nodes_device[6] = BUBBLY_DOPRI5_STAGE_NODES;
+#endif
+
 template <int N>
 struct Dopri5Stepper {
   static constexpr int local_order = 5;
-  static constexpr double c2 = 1.0 / 5, c3 = 3.0 / 10, c4 = 4.0 / 5, c5 = 8.0 / 9;
-  static constexpr double a21 = 1.0 / 5;
-  static constexpr double a31 = 3.0 / 40, a32 = 9.0 / 40;
-  static constexpr double a41 = 44.0 / 45, a42 = -56.0 / 15, a43 = 32.0 / 9;
-  static constexpr double a51 = 19372.0 / 6561, a52 = -25360.0 / 2187, a53 = 64448.0 / 6561,
-                          a54 = -212.0 / 729;
-  static constexpr double a61 = 9017.0 / 3168, a62 = -355.0 / 33, a63 = 46732.0 / 5247,
-                          a64 = 49.0 / 176, a65 = -5103.0 / 18656;
-  static constexpr double a71 = 35.0 / 384, a73 = 500.0 / 1113, a74 = 125.0 / 192,
-                          a75 = -2187.0 / 6784, a76 = 11.0 / 84;
   static constexpr double e1 = 71.0 / 57600, e3 = -71.0 / 16695, e4 = 71.0 / 1920,
                           e5 = -17253.0 / 339200, e6 = 22.0 / 525, e7 = -1.0 / 40;
+  /// a[s][j], the weight of k_{j+1} in stage s's state (zero where the method has none), and
+  /// the stage's node c; s = 0 ... 5 for k2 ... k7.
+  BUBBLY_HD static double stage_weight(int s, int j) {
+#if defined(__CUDA_ARCH__)
+    return dopri5_stage_weights_device[s][j];  // the rolled loop's s is not a constant
+#else
+    return dopri5_stage_weights[s][j];
+#endif
+  }
+  BUBBLY_HD static double stage_node(int s) {
+#if defined(__CUDA_ARCH__)
+    return dopri5_stage_nodes_device[s];
+#else
+    return dopri5_stage_nodes[s];
+#endif
+  }
   // PI controller of DOPRI5: h_new = h / fac, fac = err^(0.2 - 0.75 beta) / err_old^beta / safe.
   static constexpr double beta = 0.04, expo = 0.2 - 0.75 * beta, safe = 0.9;
   static constexpr double fac_min = 0.2, fac_max = 10.0;  // bounds of h_new / h
@@ -58,27 +84,39 @@ struct Dopri5Stepper {
   template <class S>
   BUBBLY_HD Attempt attempt(const S& sys, double t, const double* y, double h, double* ynew,
                             const Tolerances<N>& tol, Stats& st) {
-    double k2[N], k3[N], k4[N], k5[N], k6[N], yt[N];
-    Status s;
-    for (int k = 0; k < N; ++k) yt[k] = y[k] + h * a21 * k1[k];
-    if ((s = stage(sys, t + c2 * h, yt, k2, st)) != Status::ok) return {s, 0.0};
-    for (int k = 0; k < N; ++k) yt[k] = y[k] + h * (a31 * k1[k] + a32 * k2[k]);
-    if ((s = stage(sys, t + c3 * h, yt, k3, st)) != Status::ok) return {s, 0.0};
-    for (int k = 0; k < N; ++k) yt[k] = y[k] + h * (a41 * k1[k] + a42 * k2[k] + a43 * k3[k]);
-    if ((s = stage(sys, t + c4 * h, yt, k4, st)) != Status::ok) return {s, 0.0};
-    for (int k = 0; k < N; ++k)
-      yt[k] = y[k] + h * (a51 * k1[k] + a52 * k2[k] + a53 * k3[k] + a54 * k4[k]);
-    if ((s = stage(sys, t + c5 * h, yt, k5, st)) != Status::ok) return {s, 0.0};
-    for (int k = 0; k < N; ++k)
-      yt[k] = y[k] + h * (a61 * k1[k] + a62 * k2[k] + a63 * k3[k] + a64 * k4[k] + a65 * k5[k]);
-    if ((s = stage(sys, t + h, yt, k6, st)) != Status::ok) return {s, 0.0};
-    for (int k = 0; k < N; ++k)
-      ynew[k] = y[k] + h * (a71 * k1[k] + a73 * k3[k] + a74 * k4[k] + a75 * k5[k] + a76 * k6[k]);
-    if ((s = stage(sys, t + h, ynew, k7, st)) != Status::ok) return {s, 0.0};
+    // k[j] is k_{j+2}. Stage s (0 ... 5) evaluates k_{s+2} at y + h * sum_{j<=s} a[s][j] k_{j+1};
+    // the last stage's state is the 5th-order solution. The device keeps the stage loop rolled:
+    // one copy of the right-hand side in the kernel instead of six, so that a small scene's
+    // warps, which wait a quarter of their time for instructions (docs/performance.md), find
+    // it fetched from the second stage on. The host unrolls it, and the weights fold.
+    double k[6][N] = {};
+    BUBBLY_ROLLED_ON_DEVICE
+    for (int s = 0; s < 6; ++s) {
+      for (int i = 0; i < N; ++i) {
+        double sum = stage_weight(s, 0) * k1[i];
+        BUBBLY_UNROLLED
+        for (int j = 1; j < 6; ++j)
+          if (j <= s) sum += stage_weight(s, j) * k[j - 1][i];
+        // Stage 2's state as y + (h a21) k1, in the order the unrolled form took: the CPU's
+        // answers stayed the same to the bit.
+        ynew[i] = s == 0 ? y[i] + h * stage_weight(0, 0) * k1[i] : y[i] + h * sum;
+      }
+      double f[N];
+      const Status s_status = stage(sys, t + stage_node(s) * h, ynew, f, st);
+      if (s_status != Status::ok) return {s_status, 0.0};
+      // A register of k is picked by an unrolled compare, not indexed by the rolled s (which
+      // would put k in local memory).
+      BUBBLY_UNROLLED
+      for (int j = 0; j < 6; ++j)
+        if (j == s)
+          for (int i = 0; i < N; ++i) k[j][i] = f[i];
+    }
+    for (int i = 0; i < N; ++i) k7[i] = k[5][i];
     if (!estimate_error) return {Status::ok, 0.0};
     double e[N];
-    for (int k = 0; k < N; ++k)
-      e[k] = h * (e1 * k1[k] + e3 * k3[k] + e4 * k4[k] + e5 * k5[k] + e6 * k6[k] + e7 * k7[k]);
+    for (int i = 0; i < N; ++i)
+      e[i] =
+          h * (e1 * k1[i] + e3 * k[1][i] + e4 * k[2][i] + e5 * k[3][i] + e6 * k[4][i] + e7 * k7[i]);
     const double err = error_norm<N>(e, y, ynew, tol);
     if (!std::isfinite(err)) return {Status::not_finite, err};
     return {Status::ok, err};
