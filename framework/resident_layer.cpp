@@ -286,14 +286,15 @@ class EngineFor final : public ResidentLayer::Engine {
     double** doubles[] = {&a.acc,        &a.drho,        &a.pr2,           &a.inv_rho2,
                           &a.x0,         &a.v0,          &a.rho0,          &a.rate,
                           &a.near_force, &a.ambient_acc, &a.ambient_power, &a.bubble_t,
-                          &a.K_start,    &a.p_start,     &a.c_start,       &a.p_gas_start};
+                          &a.K_start,    &a.p_start,     &a.c_start,       &a.p_gas_start,
+                          &a.stage_start};
     doubles_.resize(std::size(doubles));
     for (std::size_t k = 0; k < std::size(doubles); ++k) {
       doubles_[k].assign(n, 0.0);
       *doubles[k] = doubles_[k].data();
     }
-    int** ints[] = {&a.neighbours, &a.cell,    &a.by_cell,       &a.slot,
-                    &a.by_x,       &a.entered, &a.bubble_status, &a.outer};
+    int** ints[] = {&a.neighbours, &a.cell,          &a.by_cell, &a.slot,         &a.by_x,
+                    &a.entered,    &a.bubble_status, &a.outer,   &a.entered_start};
     ints_.resize(std::size(ints));
     for (std::size_t k = 0; k < std::size(ints); ++k) {
       ints_[k].assign(n, 0);
