@@ -175,7 +175,7 @@ class EngineFor final : public ResidentLayer::Engine {
       // what the device's phases would wait for in the bubbles.
       out.emplace_back("emulated_bubble_phases", static_cast<double>(host_bubble_phases));
       out.emplace_back("emulated_bubble_rhs_critical", static_cast<double>(host_critical_rhs));
-      // The barriers the device would take (each phase's end), over the steps: 4 a step where
+      // The barriers the device would take (each phase's end), over the steps: 3 a step where
       // the cell order stood and there was no foam, more where it did not.
       out.emplace_back("emulated_barriers", static_cast<double>(host_barriers));
     }

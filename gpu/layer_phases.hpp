@@ -678,7 +678,7 @@ BUBBLY_HD inline void layer_add_impulses(LayerScalars& s, double dt) {
 /// acceleration, kick dt, drift dt/2 of x, the continuity sweep at the end, drift dt/2 of rho;
 /// after(i) run on each particle once its state is final (the second bubble half-step). Two cell
 /// lists and two sweeps a step against the predictor-corrector's one of each: 9 barriers instead of
-/// 4 (tests/test_resident_layer.cpp counts both), for a step that can be 3.3 times longer (cfl 1
+/// 3 (tests/test_resident_layer.cpp counts both), for a step that can be 3.3 times longer (cfl 1
 /// against 0.3) at about the same error (docs/speed-accuracy.md).
 template <class Exec, class Kernel, class Medium, class After>
 BUBBLY_HD void layer_hydro_verlet(Exec& ex, const LayerModel<Kernel, Medium>& M,
@@ -721,10 +721,10 @@ BUBBLY_HD void layer_hydro_verlet(Exec& ex, const LayerModel<Kernel, Medium>& M,
 /// comes to the same arithmetic.
 ///
 /// The corrector is layer_correct, per particle, in the phase that also takes the second bubble
-/// half-step (layer_run_to). The caller may have taken the first bubble step in the predictor's
-/// phase (a pass with no barrier of its own): returns false where a bubble of it failed, the
-/// step then undone to the state after the bubble steps, where the CPU stops (the predictor
-/// keeps the start values, the closure's are kept for this).
+/// half-step and finish_step's first pass (layer_run_to). The caller may have taken the first
+/// bubble step in the predictor's phase (a pass with no barrier of its own): returns false where a
+/// bubble of it failed, the step then undone to the state after the bubble steps, where the CPU
+/// stops (the predictor keeps the start values, the closure's are kept for this).
 template <class Exec, class Kernel, class Medium>
 BUBBLY_HD bool layer_predict(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
                              double dt) {
