@@ -677,7 +677,7 @@ BUBBLY_HD inline void layer_add_impulses(LayerScalars& s, double dt) {
 /// rho), the momentum sweep at the midpoint with the velocity predicted by the last kick's
 /// acceleration, kick dt, drift dt/2 of x, the continuity sweep at the end, drift dt/2 of rho;
 /// after(i) run on each particle once its state is final (the second bubble half-step). Two cell
-/// lists and two sweeps a step against the predictor-corrector's one of each: 9 barriers instead of
+/// lists and two sweeps a step against the predictor-corrector's one of each: 8 barriers instead of
 /// 3 (tests/test_resident_layer.cpp counts both), for a step that can be 3.3 times longer (cfl 1
 /// against 0.3) at about the same error (docs/speed-accuracy.md).
 template <class Exec, class Kernel, class Medium, class After>
@@ -696,18 +696,20 @@ BUBBLY_HD void layer_hydro_verlet(Exec& ex, const LayerModel<Kernel, Medium>& M,
                                                          A.v0[i] = A.v[i];
                                                          A.v[i] += half * A.acc[i];
                                                        })));
-  ex.lead([&] { layer_add_impulses(*A.s, dt); });
+  ex.lead([&] {
+    layer_add_impulses(*A.s, dt);
+    A.s->invalid = 0;  // raised in the last phase; the last step's readers are past a barrier
+  });
   layer_sweep<false, true>(ex, M, A, layer_cells<false>(ex, M, A, layer_move(ex, M, A, [&](long i) {
                                                           A.v[i] = A.v0[i] + dt * A.acc[i];
                                                           A.x[i] += half * A.v[i];
                                                         })));
-  const bool invalid = ex.any(n, [&](long i) {
+  // The last phase, with no barrier of its own: the step's end follows in it (layer_run_to).
+  ex.pass(n, [&](long i) {
     A.rho[i] += half * A.drho[i];
-    const bool bad = !sph_admissible(A.rho[i], A.v[i]);
+    if (!sph_admissible(A.rho[i], A.v[i])) ex.raise(&A.s->invalid, 1);
     after(i);
-    return bad;
   });
-  ex.lead([&] { A.s->invalid = invalid ? 1 : 0; });
 }
 
 /// The predictor-corrector's step of the hydrodynamics (SphHydro::step_predictor_corrector)
@@ -847,19 +849,6 @@ BUBBLY_HD void layer_finish_foam(Exec& ex, const LayerModel<Kernel, Medium>& M,
   });
 }
 
-/// The whole of finish_step in phases of its own (the Verlet step's end): layer_finish_one's
-/// pass, reduced, then layer_finish_foam where there is foam. Returns the ring rate.
-template <class Exec, class Kernel, class Medium>
-BUBBLY_HD double layer_finish_gas(Exec& ex, const LayerModel<Kernel, Medium>& M,
-                                  const LayerArrays& A, double t, long step) {
-  const double weight = rate_filter_weight(t - A.s->t_last, M.rate_window);
-  const MaxPair first =
-      ex.max_pair(M.n, {0.0, 0.0}, [&](long i) { return layer_finish_one(ex, M, A, i, t, step); });
-  ex.lead([&] { A.s->t_last = t; });  // read at the next step, after this one's barriers
-  if (first.a > 0.0) layer_finish_foam(ex, M, A, t, step, weight);
-  return first.b;
-}
-
 /// The checks of SphHydro::finish_step: the first particle with a bad density, velocity or
 /// position.
 template <class Exec, class Kernel, class Medium>
@@ -892,8 +881,8 @@ BUBBLY_HD void layer_check(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
 /// binning, the wall and the outer surface (layer_predict); corrector with bubbles dt/2 and
 /// the first pass of the gas phase's finish_step (the closure at the end state, the stage
 /// changes, the next step's ring rate: layer_finish_one), one thread taking the boundary sums
-/// and the clock. Verlet takes 9 (layer_hydro_verlet, then layer_finish_gas), its first bubble
-/// step a phase of its own.
+/// and the clock. Verlet takes 8 (layer_hydro_verlet, its last phase shared with the same end),
+/// its first bubble step a phase of its own.
 template <class Method, class Exec, class Kernel, class Medium>
 BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
                             double target, double t_stop, long max_steps, StepRule rule) {
@@ -925,6 +914,10 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
     const NextStep next = next_step(rule, stable, t, target, steps, last_dt);
     const double dt = next.dt, first_dt = M.strang ? 0.5 * dt : dt;
     const double t_new = next.lands ? target : t + dt;
+    // The last finish_step's time (the filter's weight), read before the lead writes it in the
+    // step's last phase.
+    const double t_last = A.s->t_last;
+    const double weight = rate_filter_weight(t_new - t_last, M.rate_window);
     auto set_clock = [&](double to_t, double to_dt, long to_steps) {
       A.s->t = to_t;
       A.s->last_dt = to_dt;
@@ -937,9 +930,6 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
       layer_hydro_verlet(ex, M, A, dt, [&](long i) {
         if (M.strang) layer_bubble<Method>(ex, M, A, i, t + 0.5 * dt, 0.5 * dt);
       });
-      if (M.strang && layer_bubble_failure(ex, M, A)) break;
-      ex.lead([&] { set_clock(t_new, dt, steps + 1); });  // read after finish_gas's barrier
-      ring_rate = layer_finish_gas(ex, M, A, t_new, steps + 1);
     } else {
       // The predictor-corrector. Both bubble half-steps go through the one call site of the
       // pass below, a loop of two that the device compiler keeps rolled: the kernel then
@@ -950,9 +940,6 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
       // first at the state after the bubble steps; the second follows each particle's
       // corrector in the corrector's phase.
       const bool in_predictor = A.s->have_rates != 0;
-      // The last finish_step's time (the filter's weight), read before the lead writes it.
-      const double t_last = A.s->t_last;
-      const double weight = rate_filter_weight(t_new - t_last, M.rate_window);
       bool stopped = false;
 #if defined(__CUDA_ARCH__)
 #pragma unroll 1
@@ -975,44 +962,45 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
         }
       }
       if (stopped) break;
-      // The step's end in the same phase: finish_step's first pass on this thread's particles,
-      // now at their end state. Where a bubble of the second half-step failed, the CPU stops
-      // before finish_step: the pass is then undone from the values kept here.
-      ex.lead([&] {
-        set_clock(t_new, dt, steps + 1);
-        A.s->t_last = t_new;
-      });
-      const MaxPair first = ex.max_pair(M.n, {0.0, 0.0}, [&](long i) {
-        if (M.strang) {
-          A.K_start[i] = A.K[i];
-          A.p_start[i] = A.p[i];
-          A.c_start[i] = A.c[i];
-          A.p_gas_start[i] = A.p_gas[i];
-          A.stage_start[i] = A.stage[i];
-          A.entered_start[i] = A.entered[i];
-        }
-        return layer_finish_one(ex, M, A, i, t_new, steps + 1);
-      });
-      if (M.strang && A.s->bubble_failed < static_cast<int>(M.n)) {
-        ex.pass(M.n, [&](long i) {  // only the end's barrier follows
-          A.K[i] = A.K_start[i];
-          A.p[i] = A.p_start[i];
-          A.c[i] = A.c_start[i];
-          A.p_gas[i] = A.p_gas_start[i];
-          A.stage[i] = A.stage_start[i];
-          A.entered[i] = A.entered_start[i];
-        });
-        ex.lead([&] {
-          set_clock(t, last_dt, steps);
-          A.s->t_last = t_last;
-          A.s->event_count = events;
-        });
-        layer_bubble_failure(ex, M, A);
-        break;
-      }
-      ring_rate = first.b;
-      if (first.a > 0.0) layer_finish_foam(ex, M, A, t_new, steps + 1, weight);
     }
+    // The step's end in the phase of the last bubble half-step (either integrator):
+    // finish_step's first pass on this thread's particles, now at their end state. Where a
+    // bubble of that half-step failed, the CPU stops before finish_step: the pass is then undone
+    // from the values kept here.
+    ex.lead([&] {
+      set_clock(t_new, dt, steps + 1);
+      A.s->t_last = t_new;
+    });
+    const MaxPair first = ex.max_pair(M.n, {0.0, 0.0}, [&](long i) {
+      if (M.strang) {
+        A.K_start[i] = A.K[i];
+        A.p_start[i] = A.p[i];
+        A.c_start[i] = A.c[i];
+        A.p_gas_start[i] = A.p_gas[i];
+        A.stage_start[i] = A.stage[i];
+        A.entered_start[i] = A.entered[i];
+      }
+      return layer_finish_one(ex, M, A, i, t_new, steps + 1);
+    });
+    if (M.strang && A.s->bubble_failed < static_cast<int>(M.n)) {
+      ex.pass(M.n, [&](long i) {  // only the end's barrier follows
+        A.K[i] = A.K_start[i];
+        A.p[i] = A.p_start[i];
+        A.c[i] = A.c_start[i];
+        A.p_gas[i] = A.p_gas_start[i];
+        A.stage[i] = A.stage_start[i];
+        A.entered[i] = A.entered_start[i];
+      });
+      ex.lead([&] {
+        set_clock(t, last_dt, steps);
+        A.s->t_last = t_last;
+        A.s->event_count = events;
+      });
+      layer_bubble_failure(ex, M, A);
+      break;
+    }
+    ring_rate = first.b;
+    if (first.a > 0.0) layer_finish_foam(ex, M, A, t_new, steps + 1, weight);
     layer_check(ex, M, A);
     if (next.lands) break;
   }
