@@ -175,7 +175,7 @@ class EngineFor final : public ResidentLayer::Engine {
       // what the device's phases would wait for in the bubbles.
       out.emplace_back("emulated_bubble_phases", static_cast<double>(host_bubble_phases));
       out.emplace_back("emulated_bubble_rhs_critical", static_cast<double>(host_critical_rhs));
-      // The barriers the device would take (each phase's end), over the steps: 3 a step where
+      // The barriers the device would take (each phase's end), over the steps: 4 a step where
       // the cell order stood and there was no foam, more where it did not.
       out.emplace_back("emulated_barriers", static_cast<double>(host_barriers));
     }
@@ -286,15 +286,14 @@ class EngineFor final : public ResidentLayer::Engine {
     double** doubles[] = {&a.acc,        &a.drho,        &a.pr2,           &a.inv_rho2,
                           &a.x0,         &a.v0,          &a.rho0,          &a.rate,
                           &a.near_force, &a.ambient_acc, &a.ambient_power, &a.bubble_t,
-                          &a.K_start,    &a.p_start,     &a.c_start,       &a.p_gas_start,
-                          &a.stage_start};
+                          &a.K_start,    &a.p_start,     &a.c_start,       &a.p_gas_start};
     doubles_.resize(std::size(doubles));
     for (std::size_t k = 0; k < std::size(doubles); ++k) {
       doubles_[k].assign(n, 0.0);
       *doubles[k] = doubles_[k].data();
     }
-    int** ints[] = {&a.neighbours, &a.cell,          &a.by_cell, &a.slot,         &a.by_x,
-                    &a.entered,    &a.bubble_status, &a.outer,   &a.entered_start};
+    int** ints[] = {&a.neighbours, &a.cell,    &a.by_cell,       &a.slot,
+                    &a.by_x,       &a.entered, &a.bubble_status, &a.outer};
     ints_.resize(std::size(ints));
     for (std::size_t k = 0; k < std::size(ints); ++k) {
       ints_[k].assign(n, 0);

@@ -102,7 +102,6 @@ struct DeviceCounters {
     return atomicAdd(counter, 1ull);
   }
   __device__ void lower(int* slot, int v) { atomicMin(slot, v); }
-  __device__ void raise(int* slot, int v) { atomicMax(slot, v); }
 };
 
 /// The block size must be a multiple of 32, at most 1024 (block_max).

@@ -120,10 +120,8 @@ struct LayerArrays {
       *ambient_power;
   /// The closure's values before the predictor's phase evaluated it at the midpoint, for
   /// undoing that phase where a bubble of it fails (the CPU stops before its hydrodynamics).
-  /// The corrector's phase keeps the same (with the stage and `entered`) before its first pass of
-  /// the gas phase's finish_step, which it undoes where a bubble of the second half-step fails.
-  double *K_start, *p_start, *c_start, *p_gas_start, *stage_start;
-  int *neighbours, *cell, *by_cell, *slot, *by_x, *entered, *outer, *entered_start;
+  double *K_start, *p_start, *c_start, *p_gas_start;
+  int *neighbours, *cell, *by_cell, *slot, *by_x, *entered, *outer;
   double* bubble_t;    ///< time a failed bubble reached
   int* bubble_status;  ///< its ode::Status
   StageEvent* events;
@@ -172,12 +170,12 @@ BUBBLY_HD MaxPair max_pair_over(long first, long stride, long n, MaxPair init, F
 /// barrier), lead (one thread, no barrier: for writes that no other thread reads before the next
 /// barrier), pass (each thread's share of n items, no barrier: for work on items that the next
 /// phase gives the same thread and that nothing else reads before that phase's barrier), count (the
-/// bubble counters, kept per thread and added into the totals by flush), the atomics increment,
-/// lower and raise, and begin_step (a step begins: the device executors' phase timing). Every
-/// operation but lead ends in a barrier, so none needs one before it: a device step costs one
-/// barrier per phase, and the phases below avoid the ones they can (a grid-wide barrier costs
-/// microseconds). serial and lead run on one and the same thread, which sees what it wrote in
-/// either without a barrier (the wall list's count, the outer surface's sums).
+/// bubble counters, kept per thread and added into the totals by flush), the atomics increment and
+/// lower, and begin_step (a step begins: the device executors' phase timing). Every operation but
+/// lead ends in a barrier, so none needs one before it: a device step costs one barrier per phase,
+/// and the phases below avoid the ones they can (a grid-wide barrier costs microseconds). serial
+/// and lead run on one and the same thread, which sees what it wrote in either without a barrier
+/// (the wall list's count, the outer surface's sums).
 struct HostExec {
   unsigned long long counts[layer_stat_count] = {};
   /// The barriers a device executor would have taken (each operation but lead ends in one):
@@ -254,9 +252,6 @@ struct HostExec {
   unsigned long long increment(unsigned long long* counter) { return (*counter)++; }
   void lower(int* slot, int v) {
     if (v < *slot) *slot = v;
-  }
-  void raise(int* slot, int v) {
-    if (v > *slot) *slot = v;
   }
   void begin_step() {}  // the device executors' phase timing
 };
@@ -677,8 +672,8 @@ BUBBLY_HD inline void layer_add_impulses(LayerScalars& s, double dt) {
 /// rho), the momentum sweep at the midpoint with the velocity predicted by the last kick's
 /// acceleration, kick dt, drift dt/2 of x, the continuity sweep at the end, drift dt/2 of rho;
 /// after(i) run on each particle once its state is final (the second bubble half-step). Two cell
-/// lists and two sweeps a step against the predictor-corrector's one of each: 8 barriers instead of
-/// 3 (tests/test_resident_layer.cpp counts both), for a step that can be 3.3 times longer (cfl 1
+/// lists and two sweeps a step against the predictor-corrector's one of each: 9 barriers instead of
+/// 4 (tests/test_resident_layer.cpp counts both), for a step that can be 3.3 times longer (cfl 1
 /// against 0.3) at about the same error (docs/speed-accuracy.md).
 template <class Exec, class Kernel, class Medium, class After>
 BUBBLY_HD void layer_hydro_verlet(Exec& ex, const LayerModel<Kernel, Medium>& M,
@@ -696,20 +691,18 @@ BUBBLY_HD void layer_hydro_verlet(Exec& ex, const LayerModel<Kernel, Medium>& M,
                                                          A.v0[i] = A.v[i];
                                                          A.v[i] += half * A.acc[i];
                                                        })));
-  ex.lead([&] {
-    layer_add_impulses(*A.s, dt);
-    A.s->invalid = 0;  // raised in the last phase; the last step's readers are past a barrier
-  });
+  ex.lead([&] { layer_add_impulses(*A.s, dt); });
   layer_sweep<false, true>(ex, M, A, layer_cells<false>(ex, M, A, layer_move(ex, M, A, [&](long i) {
                                                           A.v[i] = A.v0[i] + dt * A.acc[i];
                                                           A.x[i] += half * A.v[i];
                                                         })));
-  // The last phase, with no barrier of its own: the step's end follows in it (layer_run_to).
-  ex.pass(n, [&](long i) {
+  const bool invalid = ex.any(n, [&](long i) {
     A.rho[i] += half * A.drho[i];
-    if (!sph_admissible(A.rho[i], A.v[i])) ex.raise(&A.s->invalid, 1);
+    const bool bad = !sph_admissible(A.rho[i], A.v[i]);
     after(i);
+    return bad;
   });
+  ex.lead([&] { A.s->invalid = invalid ? 1 : 0; });
 }
 
 /// The predictor-corrector's step of the hydrodynamics (SphHydro::step_predictor_corrector)
@@ -723,10 +716,10 @@ BUBBLY_HD void layer_hydro_verlet(Exec& ex, const LayerModel<Kernel, Medium>& M,
 /// comes to the same arithmetic.
 ///
 /// The corrector is layer_correct, per particle, in the phase that also takes the second bubble
-/// half-step and finish_step's first pass (layer_run_to). The caller may have taken the first
-/// bubble step in the predictor's phase (a pass with no barrier of its own): returns false where a
-/// bubble of it failed, the step then undone to the state after the bubble steps, where the CPU
-/// stops (the predictor keeps the start values, the closure's are kept for this).
+/// half-step (layer_run_to). The caller may have taken the first bubble step in the predictor's
+/// phase (a pass with no barrier of its own): returns false where a bubble of it failed, the
+/// step then undone to the state after the bubble steps, where the CPU stops (the predictor
+/// keeps the start values, the closure's are kept for this).
 template <class Exec, class Kernel, class Medium>
 BUBBLY_HD bool layer_predict(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
                              double dt) {
@@ -762,9 +755,6 @@ BUBBLY_HD bool layer_predict(Exec& ex, const LayerModel<Kernel, Medium>& M, cons
     return false;
   }
   const detail::CellFrame frame = cell_frame(M, A, x_range);
-  // Raised in the corrector's phase, read after its barrier (layer_check): the last step's
-  // readers are all past the predictor's barrier.
-  ex.lead([&] { A.s->invalid = 0; });
   layer_sweep<true, true, true>(ex, M, A, frame);
   if (!A.s->order_kept) {
     layer_sort_cells(ex, A, n);
@@ -781,43 +771,40 @@ BUBBLY_HD inline bool layer_correct(const LayerArrays& A, long i, double dt) {
   return sph_admissible(A.rho[i], A.v[i]);
 }
 
-/// After a complete step (GasPhaseOperator::finish_step at the new time t, step `step`), its
-/// first pass on particle i: the closure at the end state, stage 1 -> 2, and for a particle not
-/// then in stage 2 its stage 3 -> 2 test. Returns {1, 0} for a particle in stage 2 after it,
-/// which layer_finish_foam finishes; else {0, the bubble's ring rate at the end state}
-/// (bubble_ring_rate, 0 without the bound or out of stage 1), for the next step's bound.
+/// After a complete step (GasPhaseOperator::finish_step at the new time t, step `step`): the
+/// closure at the end state, stage 1 -> 2, the rate of K and its filter, stage 2 <-> 3.
+/// Returns the bubbles' ring rate at the end state (bubble_ring_rate, the largest over the
+/// stage-1 particles; 0 without the bound), for the next step's bound.
 ///
-/// The CPU takes finish_step as three loops over the particles; this pass finishes every
-/// particle that is not in stage 2 after 1 -> 2 (its 3 -> 2 test and its ring rate read its own
-/// state alone), so that a step without foam needs no barrier of its own for them all. A
-/// particle that came back to stage 2 here is marked (entered = 2) so that layer_finish_foam
-/// does not finish it twice; its filter starts at the next step, as on the CPU, where it was
-/// not in stage 2 when the loop came to it. This pass never enters stage 3 (K3, t3 unchanged).
+/// The CPU takes these as three loops over the particles; here the first pass also finishes
+/// every particle that is not in stage 2 after 1 -> 2 (its stage 3 -> 2 test and its ring rate
+/// read its own state alone), so a step without foam takes one barrier for them all. Only the
+/// stage-2 particles wait for the second pass: their rate of K needs every particle's end
+/// position (the cell between its nearest neighbours), and they are finished in the pass that
+/// computes it. A particle that came back to stage 2 in the first pass is marked (entered = 2)
+/// so that the second does not finish it twice; its filter starts at the next step, as on the
+/// CPU, where it was not in stage 2 when the loop came to it.
 template <class Exec, class Kernel, class Medium>
-BUBBLY_HD MaxPair layer_finish_one(Exec& ex, const LayerModel<Kernel, Medium>& M,
-                                   const LayerArrays& A, long i, double t, long step) {
-  if (A.entered[i] == 2) A.entered[i] = 1;  // came back at the last step: filter from now
-  layer_closure(ex, M, A, i);
-  if (leaves_bubbles(A.stage[i], A.K[i], M.K_switch))
-    layer_switch_stage(ex, M, A, i, stage_foam, t, step, 0);
-  const double stage = A.stage[i];
-  if (stage == stage_foam) return MaxPair{1.0, 0.0};
-  const double next = neighbour_stage(stage, A.neighbours[i], A.K[i]);
-  if (next != stage) {
-    layer_switch_stage(ex, M, A, i, next, t, step, 1);
-    if (next == stage_foam) A.entered[i] = 2;
-  }
-  return MaxPair{0.0, layer_ring_rate(M, A, i)};
-}
-
-/// The rest of finish_step, after the barrier that ends layer_finish_one's pass where it found
-/// a particle in stage 2: each stage-2 particle's rate of K (the cell between its nearest
-/// neighbours, which needs every particle's end position), the filter with `weight`
-/// (rate_filter_weight from the last finish_step), stage 2 -> 3 where it is alone.
-template <class Exec, class Kernel, class Medium>
-BUBBLY_HD void layer_finish_foam(Exec& ex, const LayerModel<Kernel, Medium>& M,
-                                 const LayerArrays& A, double t, long step, double weight) {
+BUBBLY_HD double layer_finish_gas(Exec& ex, const LayerModel<Kernel, Medium>& M,
+                                  const LayerArrays& A, double t, long step) {
   const long n = M.n;
+  const double weight = rate_filter_weight(t - A.s->t_last, M.rate_window);
+  const MaxPair first = ex.max_pair(n, {0.0, 0.0}, [&](long i) {
+    if (A.entered[i] == 2) A.entered[i] = 1;  // came back at the last step: filter from now
+    layer_closure(ex, M, A, i);
+    if (leaves_bubbles(A.stage[i], A.K[i], M.K_switch))
+      layer_switch_stage(ex, M, A, i, stage_foam, t, step, 0);
+    const double stage = A.stage[i];
+    if (stage == stage_foam) return MaxPair{1.0, 0.0};
+    const double next = neighbour_stage(stage, A.neighbours[i], A.K[i]);
+    if (next != stage) {
+      layer_switch_stage(ex, M, A, i, next, t, step, 1);
+      if (next == stage_foam) A.entered[i] = 2;
+    }
+    return MaxPair{0.0, layer_ring_rate(M, A, i)};
+  });
+  ex.lead([&] { A.s->t_last = t; });  // read at the next step, after this one's barriers
+  if (!(first.a > 0.0)) return first.b;
   const double rho0 = M.law.medium.tait.rho0;
   // A stage-2 particle with its rate of K: the filter, then stage 2 -> 3 if it is alone.
   auto finish_foam = [&](long i, double rate) {
@@ -831,7 +818,7 @@ BUBBLY_HD void layer_finish_foam(Exec& ex, const LayerModel<Kernel, Medium>& M,
     ex.for_each(n, [&](long i) {
       if (in_pass(i)) finish_foam(i, continuity_concentration_rate(A.rho[i], A.drho[i], rho0));
     });
-    return;
+    return first.b;
   }
   if (!A.s->by_x_ready) {
     ex.for_each(n, [&](long i) { A.by_x[i] = static_cast<int>(i); });
@@ -847,6 +834,7 @@ BUBBLY_HD void layer_finish_foam(Exec& ex, const LayerModel<Kernel, Medium>& M,
                                   A.x[hi], A.v[hi], true);
     finish_foam(i, A.rate[i]);
   });
+  return first.b;
 }
 
 /// The checks of SphHydro::finish_step: the first particle with a bad density, velocity or
@@ -876,13 +864,12 @@ BUBBLY_HD void layer_check(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
 /// another step's events (stopped_for_events: drain it and call again). Strang splitting:
 /// bubbles dt/2, hydrodynamics dt, bubbles dt/2 (Lie: bubbles dt, hydrodynamics dt).
 ///
-/// A step takes 3 barriers (Strang, cell order unchanged, no foam): bubbles dt/2 with the
+/// A step takes 4 barriers (Strang, cell order unchanged, no foam): bubbles dt/2 with the
 /// predictor, the pressure at the midpoint and the extremes of x; the pair sweep with the
-/// binning, the wall and the outer surface (layer_predict); corrector with bubbles dt/2 and
-/// the first pass of the gas phase's finish_step (the closure at the end state, the stage
-/// changes, the next step's ring rate: layer_finish_one), one thread taking the boundary sums
-/// and the clock. Verlet takes 8 (layer_hydro_verlet, its last phase shared with the same end),
-/// its first bubble step a phase of its own.
+/// binning, the wall and the outer surface (layer_predict); corrector with bubbles dt/2 (one
+/// thread taking the boundary sums); closure with the stage changes and the next step's ring
+/// rate (layer_finish_gas). Verlet takes 9 (layer_hydro_verlet), its first bubble step a
+/// phase of its own.
 template <class Method, class Exec, class Kernel, class Medium>
 BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
                             double target, double t_stop, long max_steps, StepRule rule) {
@@ -891,14 +878,11 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
   // docs/stability.md): its own phase at a call's first step, then from the last step's end.
   double ring_rate = -1.0;
   while (true) {
-    // Read by every thread here, before the step's first barrier; the lead thread writes the
-    // next values in the corrector's phase (after the sweep's barrier).
-    const double t = A.s->t, last_dt = A.s->last_dt;
+    const double t = A.s->t;
     const long steps = A.s->steps;
-    const unsigned long long events = A.s->event_count;
     if (A.s->failure != failure_none || !(t < t_stop) || (max_steps >= 0 && steps >= max_steps))
       break;
-    if (events + 2 * static_cast<unsigned long long>(M.n) >
+    if (A.s->event_count + 2 * static_cast<unsigned long long>(M.n) >
         static_cast<unsigned long long>(A.event_capacity)) {
       ex.lead([&] { A.s->stopped_for_events = 1; });
       break;
@@ -911,18 +895,8 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
       if (ring_rate > 0.0 && std::isfinite(ring_rate))
         stable = std::fmin(stable, M.ring_phase / ring_rate);
     }
-    const NextStep next = next_step(rule, stable, t, target, steps, last_dt);
+    const NextStep next = next_step(rule, stable, t, target, steps, A.s->last_dt);
     const double dt = next.dt, first_dt = M.strang ? 0.5 * dt : dt;
-    const double t_new = next.lands ? target : t + dt;
-    // The last finish_step's time (the filter's weight), read before the lead writes it in the
-    // step's last phase.
-    const double t_last = A.s->t_last;
-    const double weight = rate_filter_weight(t_new - t_last, M.rate_window);
-    auto set_clock = [&](double to_t, double to_dt, long to_steps) {
-      A.s->t = to_t;
-      A.s->last_dt = to_dt;
-      A.s->steps = to_steps;
-    };
     if (M.verlet) {
       // Verlet's drift keeps no start values to go back to if a bubble fails: the first
       // bubble step is a phase of its own.
@@ -930,6 +904,7 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
       layer_hydro_verlet(ex, M, A, dt, [&](long i) {
         if (M.strang) layer_bubble<Method>(ex, M, A, i, t + 0.5 * dt, 0.5 * dt);
       });
+      if (M.strang && layer_bubble_failure(ex, M, A)) break;
     } else {
       // The predictor-corrector. Both bubble half-steps go through the one call site of the
       // pass below, a loop of two that the device compiler keeps rolled: the kernel then
@@ -940,7 +915,7 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
       // first at the state after the bubble steps; the second follows each particle's
       // corrector in the corrector's phase.
       const bool in_predictor = A.s->have_rates != 0;
-      bool stopped = false;
+      bool stopped = false, bad = false;
 #if defined(__CUDA_ARCH__)
 #pragma unroll 1
 #endif
@@ -948,7 +923,7 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
         const bool bubbles = half == 0 ? in_predictor : M.strang;
         const double tb = half == 0 ? t : t + 0.5 * dt, dtb = half == 0 ? first_dt : 0.5 * dt;
         ex.pass(M.n, [&](long i) {
-          if (half == 1 && !layer_correct(A, i, dt)) ex.raise(&A.s->invalid, 1);
+          if (half == 1 && !layer_correct(A, i, dt)) bad = true;
           if (bubbles) layer_bubble<Method>(ex, M, A, i, tb, dtb);
         });
         if (half == 1) break;
@@ -962,45 +937,18 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
         }
       }
       if (stopped) break;
+      // This thread's particles were corrected in the pass: their flag, reduced.
+      const bool invalid = ex.any(M.n, [&](long) { return bad; });
+      ex.lead([&] { A.s->invalid = invalid ? 1 : 0; });
+      if (M.strang && layer_bubble_failure(ex, M, A)) break;
     }
-    // The step's end in the phase of the last bubble half-step (either integrator):
-    // finish_step's first pass on this thread's particles, now at their end state. Where a
-    // bubble of that half-step failed, the CPU stops before finish_step: the pass is then undone
-    // from the values kept here.
-    ex.lead([&] {
-      set_clock(t_new, dt, steps + 1);
-      A.s->t_last = t_new;
+    const double t_new = next.lands ? target : t + dt;
+    ex.lead([&] {  // read at the loop's head, after the barriers of the step's end
+      A.s->t = t_new;
+      A.s->last_dt = dt;
+      A.s->steps = steps + 1;
     });
-    const MaxPair first = ex.max_pair(M.n, {0.0, 0.0}, [&](long i) {
-      if (M.strang) {
-        A.K_start[i] = A.K[i];
-        A.p_start[i] = A.p[i];
-        A.c_start[i] = A.c[i];
-        A.p_gas_start[i] = A.p_gas[i];
-        A.stage_start[i] = A.stage[i];
-        A.entered_start[i] = A.entered[i];
-      }
-      return layer_finish_one(ex, M, A, i, t_new, steps + 1);
-    });
-    if (M.strang && A.s->bubble_failed < static_cast<int>(M.n)) {
-      ex.pass(M.n, [&](long i) {  // only the end's barrier follows
-        A.K[i] = A.K_start[i];
-        A.p[i] = A.p_start[i];
-        A.c[i] = A.c_start[i];
-        A.p_gas[i] = A.p_gas_start[i];
-        A.stage[i] = A.stage_start[i];
-        A.entered[i] = A.entered_start[i];
-      });
-      ex.lead([&] {
-        set_clock(t, last_dt, steps);
-        A.s->t_last = t_last;
-        A.s->event_count = events;
-      });
-      layer_bubble_failure(ex, M, A);
-      break;
-    }
-    ring_rate = first.b;
-    if (first.a > 0.0) layer_finish_foam(ex, M, A, t_new, steps + 1, weight);
+    ring_rate = layer_finish_gas(ex, M, A, t_new, steps + 1);
     layer_check(ex, M, A);
     if (next.lands) break;
   }

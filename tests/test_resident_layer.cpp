@@ -245,7 +245,7 @@ TEST_CASE("resident layer: Verlet steps, the same bits as the operators", "[resi
   CHECK(Pair::stage_rows(stages.cpu).size() > 2);
 }
 
-TEST_CASE("resident layer: a step takes 3 barriers, a Verlet step 8", "[resident]") {
+TEST_CASE("resident layer: a step takes 4 barriers, a Verlet step 9", "[resident]") {
   // Each barrier is a synchronisation of every thread on the device, a step's fixed cost for a
   // small scene (gpu/README.md). The seed's early steps have no foam and keep the cell order
   // (the particles do not cross), and no output time falls among them, so steps 501 to 1000
@@ -256,9 +256,9 @@ TEST_CASE("resident layer: a step takes 3 barriers, a Verlet step 8", "[resident
       return s.resident_layer()->emulated_barriers();
     });
   };
-  CHECK(barriers({}, 1000) - barriers({}, 500) == 500 * 3);
+  CHECK(barriers({}, 1000) - barriers({}, 500) == 500 * 4);
   const std::vector<std::string> verlet{"sph.time_integrator=\"verlet\"", "sph.cfl=1"};
-  CHECK(barriers(verlet, 1000) - barriers(verlet, 500) == 500 * 8);
+  CHECK(barriers(verlet, 1000) - barriers(verlet, 500) == 500 * 9);
 }
 
 TEST_CASE("resident layer: the bubbles' critical path is the slowest particle's count",
