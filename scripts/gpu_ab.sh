@@ -3,28 +3,45 @@
 #   scripts/gpu_ab.sh OUT_DIR ROUNDS BUBBLY [BUBBLY ...]
 # Each round runs every binary once, in turn (`--set backend=cuda`, the default layout), so
 # that the machine's drift falls on all of them alike; then each once more with
-# BUBBLY_GPU_PHASE_TIMES=1 (the phases' cycles per step). Writes OUT_DIR/K_ROUND/summary.json
-# (K the binary's place in the list) and prints, per binary, the steps, the wall times in
-# order, their median and the median time per step. Debian's python3 alone.
+# BUBBLY_GPU_PHASE_TIMES=1 (the phases' cycles per step). Writes the runs' summaries as
+# OUT_DIR/K_ROUND.json and OUT_DIR/K_phases.json (K the binary's place in the list; the runs'
+# folders, snapshots and all, go to a temporary folder, removed), prints each run's steps and
+# wall time as it ends, then per binary the wall times, their median and the median time per
+# step. Debian's python3 alone.
 set -uo pipefail
 out=$1
 rounds=$2
 shift 2
 scene="$(dirname "$0")/../cases/decompression_1d.toml"
 mkdir -p "$out"
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+# One run of binary $1, its summary as OUT_DIR/$2.json; the rest are VAR=value settings of its
+# environment.
+run() {
+  local bubbly=$1 name=$2
+  shift 2
+  rm -rf "${work:?}/$name"
+  if timeout 120 env "$@" "$bubbly" run "$scene" --set t_end=2e-4 --set 'times=[2e-4]' --quiet \
+    --set backend=cuda -o "$work/$name" > /dev/null 2>&1; then
+    cp "$work/$name/summary.json" "$out/$name.json"
+    python3 -c 'import json, sys; s = json.load(open(sys.argv[1]))
+print(sys.argv[2], s["steps"], "steps", s["wall_seconds"], "s")' "$out/$name.json" "$name ($bubbly):"
+  else
+    echo "$name ($bubbly): failed"
+  fi
+  rm -rf "${work:?}/$name"
+}
 for ((r = 1; r <= rounds; ++r)); do
   k=0
   for bubbly in "$@"; do
-    timeout 120 "$bubbly" run "$scene" --set t_end=2e-4 --set 'times=[2e-4]' --quiet \
-      --set backend=cuda -o "$out/${k}_$r" > /dev/null 2>&1 || echo "binary $k, round $r: failed"
+    run "$bubbly" "${k}_$r"
     k=$((k + 1))
   done
 done
 k=0
 for bubbly in "$@"; do
-  BUBBLY_GPU_PHASE_TIMES=1 timeout 120 "$bubbly" run "$scene" --set t_end=2e-4 \
-    --set 'times=[2e-4]' --quiet --set backend=cuda -o "$out/${k}_phases" > /dev/null 2>&1 ||
-    echo "binary $k, phase times: failed"
+  run "$bubbly" "${k}_phases" BUBBLY_GPU_PHASE_TIMES=1
   k=$((k + 1))
 done
 python3 - "$out" "$rounds" "$@" << 'PY'
@@ -32,7 +49,7 @@ import json, os, statistics, sys
 out, rounds, binaries = sys.argv[1], int(sys.argv[2]), sys.argv[3:]
 def summary(name):
     try:
-        with open(os.path.join(out, name, "summary.json")) as f:
+        with open(os.path.join(out, name + ".json")) as f:
             return json.load(f)
     except (OSError, ValueError):
         return None
