@@ -21,7 +21,6 @@ trap 'rm -rf "$work"' EXIT
 run() {
   local bubbly=$1 name=$2
   shift 2
-  rm -rf "${work:?}/$name"
   if timeout 120 env "$@" "$bubbly" run "$scene" --set t_end=2e-4 --set 'times=[2e-4]' --quiet \
     --set backend=cuda -o "$work/$name" > /dev/null 2>&1; then
     cp "$work/$name/summary.json" "$out/$name.json"
