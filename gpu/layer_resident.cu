@@ -1,8 +1,10 @@
 #include <cuda_runtime.h>
 
 #include <algorithm>
+#include <cstring>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "gpu/cuda_error.cuh"
@@ -40,10 +42,33 @@ void for_each_member(Fn&& fn) {
   // clang-format on
 }
 
-/// Calls fn(host_array, device_array) for every per-particle array of a layer.
+/// Each array's start in a layer's block, a multiple of this (the alignment cudaMalloc gives).
+constexpr std::size_t array_alignment = 256;
+
+std::size_t aligned_bytes(std::size_t bytes) {
+  return (bytes + array_alignment - 1) / array_alignment * array_alignment;
+}
+
+/// Bytes of a layer's per-particle arrays of n entries, one after another, each aligned.
+std::size_t block_bytes(std::size_t n) {
+  std::size_t bytes = 0;
+  for_each_member([&](auto f) {
+    using T = std::remove_pointer_t<std::remove_reference_t<decltype(LayerArrays{}.*f)>>;
+    bytes += aligned_bytes(n * sizeof(T));
+  });
+  return bytes;
+}
+
+/// Calls fn(host_array, offset in the block, bytes) for every per-particle array of a layer of
+/// n entries, in the block's order.
 template <class Fn>
-void for_each_array(const LayerArrays& h, const LayerArrays& d, Fn&& fn) {
-  for_each_member([&](auto f) { fn(h.*f, d.*f); });
+void for_each_block_array(const LayerArrays& h, std::size_t n, Fn&& fn) {
+  std::size_t offset = 0;
+  for_each_member([&](auto f) {
+    const std::size_t bytes = n * sizeof(*(h.*f));
+    fn(h.*f, offset, bytes);
+    offset += aligned_bytes(bytes);
+  });
 }
 
 }  // namespace
@@ -54,6 +79,11 @@ struct DeviceLayers<Kernel>::Impl {
   bool fma = true;
   std::vector<Model> models;
   std::vector<LayerArrays> arrays;  // device pointers, per layer
+  // Each layer's per-particle arrays in one allocation, so that a layer's fields come back
+  // in one copy (through `staging`, pinned host memory the size of the largest block) rather
+  // than one a field: at every output time, which a small scene reaches every few ms.
+  std::vector<char*> array_blocks;
+  char* staging = nullptr;
   Model* d_models = nullptr;
   LayerArrays* d_arrays = nullptr;
   cudaEvent_t start = nullptr, stop = nullptr;
@@ -136,16 +166,28 @@ DeviceLayers<Kernel>::DeviceLayers(const std::vector<Model>& models, int device,
   d.fma = fused_multiply_add;
   d.models = models;
   check(cudaSetDevice(device), "cudaSetDevice");
+  std::size_t staging_bytes = 0;
   for (const Model& m : models) {
     const auto n = static_cast<std::size_t>(m.n);
     LayerArrays a{};
-    // Every per-particle array, n entries; then the events and the scalars.
-    for_each_member([&](auto f) { allocate(a.*f, n, "cudaMalloc of a particle array"); });
+    // Every per-particle array, n entries, in one block; then the events and the scalars.
+    char* block = nullptr;
+    const std::size_t bytes = block_bytes(n);
+    allocate(block, bytes, "cudaMalloc of the particle arrays");
+    d.array_blocks.push_back(block);
+    staging_bytes = std::max(staging_bytes, bytes);
+    std::size_t offset = 0;
+    for_each_member([&](auto f) {
+      auto*& p = a.*f;
+      p = reinterpret_cast<std::remove_reference_t<decltype(p)>>(block + offset);
+      offset += aligned_bytes(n * sizeof(*p));
+    });
     a.event_capacity = std::max<long>(4096, 4 * m.n);
     allocate(a.events, static_cast<std::size_t>(a.event_capacity), "cudaMalloc of the events");
     allocate(a.s, 1, "cudaMalloc of the scalars");
     d.arrays.push_back(a);
   }
+  check(cudaMallocHost(&d.staging, staging_bytes), "cudaMallocHost of the staging buffer");
   allocate(d.d_models, models.size(), "cudaMalloc of the models");
   allocate(d.d_arrays, models.size(), "cudaMalloc of the array tables");
   check(
@@ -164,11 +206,12 @@ DeviceLayers<Kernel>::~DeviceLayers() {
   // No throwing from here: a failed free leaves nothing for the caller to do.
   Impl& d = *d_;
   cudaSetDevice(d.device);
+  for (char* block : d.array_blocks) cudaFree(block);
   for (LayerArrays& a : d.arrays) {
-    for_each_array(a, a, [](auto*, auto* p) { cudaFree(p); });
     cudaFree(a.events);
     cudaFree(a.s);
   }
+  if (d.staging) cudaFreeHost(d.staging);
   cudaFree(d.d_models);
   cudaFree(d.d_arrays);
   cudaFree(d.slots);
@@ -188,12 +231,15 @@ const typename DeviceLayers<Kernel>::Model& DeviceLayers<Kernel>::model(int k) c
 
 template <class Kernel>
 void DeviceLayers<Kernel>::upload(int k, const LayerArrays& host) {
-  const LayerArrays& a = d_->arrays.at(static_cast<std::size_t>(k));
+  Impl& d = *d_;
   const auto n = static_cast<std::size_t>(model(k).n);
-  check(cudaSetDevice(d_->device), "cudaSetDevice");
-  for_each_array(host, a, [&](const auto* h, auto* dev) {
-    check(cudaMemcpy(dev, h, n * sizeof(*h), cudaMemcpyHostToDevice), "copying a field in");
+  check(cudaSetDevice(d.device), "cudaSetDevice");
+  for_each_block_array(host, n, [&](const auto* h, std::size_t offset, std::size_t bytes) {
+    std::memcpy(d.staging + offset, h, bytes);
   });
+  check(cudaMemcpy(d.array_blocks.at(static_cast<std::size_t>(k)), d.staging, block_bytes(n),
+                   cudaMemcpyHostToDevice),
+        "copying the fields in");
   upload_scalars(k, *host.s);
 }
 
@@ -225,8 +271,11 @@ void DeviceLayers<Kernel>::download(int k, LayerArrays& host, bool fields,
   }
   host.s->event_count = 0;  // so that a later upload_scalars keeps them cleared
   if (!fields) return;
-  for_each_array(host, a, [&](auto* h, const auto* dev) {
-    check(cudaMemcpy(h, dev, n * sizeof(*h), cudaMemcpyDeviceToHost), "copying a field back");
+  check(cudaMemcpy(d_->staging, d_->array_blocks.at(static_cast<std::size_t>(k)), block_bytes(n),
+                   cudaMemcpyDeviceToHost),
+        "copying the fields back");
+  for_each_block_array(host, n, [&](auto* h, std::size_t offset, std::size_t bytes) {
+    std::memcpy(h, d_->staging + offset, bytes);
   });
 }
 

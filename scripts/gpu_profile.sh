@@ -15,7 +15,8 @@
 #                                                  kernel from the release to 30 ns, for
 #                                                  scripts/ncu_fp64.py OUT_DIR
 set -euo pipefail
-bubbly=$1
+# Absolute: the disassembly below is taken from another folder.
+bubbly=$(readlink -f "$1")
 out=$2
 what=${3:-seed}
 skip=${4:-1}

@@ -19,7 +19,6 @@ from ncu_stalls import sass_rows, warps_of  # noqa: E402
 
 FUNCTION = re.compile(r"^\s*\.text\.(\S+):\s*$|^\s*\.section\s+\.text\.([^,\s]+)")
 LINE = re.compile(r'//## File "([^"]+)", line (\d+)(.*)$')
-INLINED = re.compile(r'inlined at "([^"]+)", line (\d+)')
 INSTRUCTION = re.compile(r"/\*([0-9a-f]{4,})\*/\s+(.*?)\s*;?\s*(?:/\*|$)")
 
 
@@ -36,7 +35,7 @@ def extract(parts):
 
 def disassembly(path):
     """The instructions of the first function in the file, each with (file, line, chain)."""
-    out, where, name = [], None, None
+    out, where, name, building = [], None, None, False
     for text in open(path):
         m = FUNCTION.match(text)
         if m:
@@ -48,12 +47,15 @@ def disassembly(path):
             continue
         m = LINE.search(text)
         if m:
-            chain = [(m.group(1), int(m.group(2)))]
-            chain += [(f, int(n)) for f, n in INLINED.findall(m.group(3))]
-            where = chain
+            # nvdisasm -gi writes an inlined instruction's chain one level a line, innermost
+            # first, each line naming its caller: consecutive lines make one chain.
+            if not building:
+                where, building = [], True
+            where.append((m.group(1), int(m.group(2))))
             continue
         m = INSTRUCTION.search(text)
         if m:
+            building = False
             out.append((m.group(2), where or [("?", 0)]))
     return name, out
 
@@ -80,11 +82,13 @@ def report(out_dir, steps, top):
     if mismatched > len(rows) // 100:
         sys.exit(f"ncu_lines: {mismatched} opcodes differ between the profile and the disassembly")
     total_e, total_s = sum(executed), sum(samples)
-    by_line, by_phase = {}, {}
+    by_line, by_phase, by_step = {}, {}, {}
     for e, s, (_, chain) in zip(executed, samples, code):
         inner = f"{short(chain[0][0])}:{chain[0][1]}"
-        phase = next((f"{short(f)}:{n}" for f, n in chain if f.endswith("layer_phases.hpp")), "-")
-        for table, key in ((by_line, inner), (by_phase, phase)):
+        lines = [f"{short(f)}:{n}" for f, n in chain if f.endswith("layer_phases.hpp")]
+        phase = lines[0] if lines else "-"
+        step = lines[-1] if lines else "-"
+        for table, key in ((by_line, inner), (by_phase, phase), (by_step, step)):
             t = table.setdefault(key, [0.0, 0.0])
             t[0] += e
             t[1] += s
@@ -92,7 +96,9 @@ def report(out_dir, steps, top):
     if steps:
         warps = warps_of(executed, steps)
         print(f"warps: {warps:.0f}; instructions a warp runs a step: {total_e / warps / steps:.0f}")
-    for title, table in (("source line", by_line), ("line of gpu/layer_phases.hpp", by_phase)):
+    for title, table in (("source line", by_line),
+                         ("line of gpu/layer_phases.hpp it was inlined into", by_phase),
+                         ("outermost line of gpu/layer_phases.hpp (the step's parts)", by_step)):
         print(f"\nby {title}: share of the samples, of the instructions executed"
               + (", instructions a warp runs a step" if steps else ""))
         for key, (e, s) in sorted(table.items(), key=lambda kv: -kv[1][1])[:top]:
