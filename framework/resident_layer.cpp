@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <numeric>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -197,6 +198,25 @@ class EngineFor final : public ResidentLayer::Engine {
         out.emplace_back(
             fmt::format("gpu_barrier_{:02}_cycles_per_step", k),
             static_cast<double>(scalars_.phase_cycles[k]) / static_cast<double>(steps));
+    // The warps' own work in each phase (the cluster layout): its mean, the slowest warp's,
+    // and the warp most often the slowest with its share of the phase's occurrences.
+    const double warps = device_->launch_blocks() * device_->launch_threads() / 32.0;
+    for (int k = 0; k < gpu::layer_phase_slots; ++k) {
+      if (scalars_.warp_work_sum[k] == 0) continue;
+      const auto per_step = [&](double v) { return v / static_cast<double>(steps); };
+      out.emplace_back(fmt::format("gpu_barrier_{:02}_warp_mean_cycles_per_step", k),
+                       per_step(static_cast<double>(scalars_.warp_work_sum[k]) / warps));
+      out.emplace_back(fmt::format("gpu_barrier_{:02}_warp_max_cycles_per_step", k),
+                       per_step(static_cast<double>(scalars_.warp_work_max[k])));
+      const unsigned* slowest = scalars_.slowest_warp[k];
+      const auto* most = std::max_element(slowest, slowest + gpu::layer_max_timed_warps);
+      const double occurrences =
+          std::accumulate(slowest, slowest + gpu::layer_max_timed_warps, 0.0);
+      out.emplace_back(fmt::format("gpu_barrier_{:02}_slowest_warp", k),
+                       static_cast<double>(most - slowest));
+      out.emplace_back(fmt::format("gpu_barrier_{:02}_slowest_warp_share", k),
+                       occurrences > 0 ? *most / occurrences : 0.0);
+    }
 #else
     (void)out;
 #endif

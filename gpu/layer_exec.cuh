@@ -67,27 +67,58 @@ __device__ inline MaxPair block_max_pair(double* shared, int& parity, MaxPair m)
 /// all count the same barriers; the lead thread adds the cycles).
 struct DeviceCounters {
   unsigned long long counts[layer_stat_count] = {};
-  unsigned long long* phase_cycles = nullptr;  ///< null: not timed
+  LayerScalars* timed = nullptr;  ///< null: not timed
   bool timing_lead = false;
   int phase = 0;
+  unsigned barriers = 0;  ///< every barrier of the launch, timed: the slot's alternation
   long long phase_start = 0;
+  long long departed = 0;  ///< this thread's clock as it left the last barrier, timed
 
   __device__ void time_phases(LayerScalars* s, bool lead) {
     if (!s->time_phases) return;
-    phase_cycles = s->phase_cycles;
+    timed = s;
     timing_lead = lead;
-    phase_start = clock64();
+    phase_start = departed = clock64();
+  }
+  __device__ int phase_slot() const {
+    return phase < layer_phase_slots ? phase : layer_phase_slots - 1;
+  }
+  /// Before a barrier (the cluster's), timed: the warp's work since it left the last one.
+  __device__ void arrive() {
+    if (timed) offer_work();
+  }
+  /// The warp's work added to the phase's sum and offered, with its number, as the barrier's
+  /// slowest (LayerScalars::warp_work_sum). Out of line: the kernel's barriers all call it,
+  /// and untimed runs should not carry its code on their path.
+  __device__ __noinline__ void offer_work() {
+    if ((threadIdx.x & 31u) != 0) return;
+    const auto work = static_cast<unsigned long long>(clock64() - departed);
+    const unsigned warp = (blockIdx.x * blockDim.x + threadIdx.x) / 32;
+    atomicAdd(&timed->warp_work_sum[phase_slot()], work);
+    atomicMax(&timed->warp_slowest_key[barriers & 1u], work << 8 | warp);
+  }
+  /// After a barrier, timed: the lead adds the phase's cycles and takes the barrier's slowest
+  /// warp (clearing its slot: the next barrier's warps offer theirs in the other one, and this
+  /// one's next users come after the next barrier); every thread notes when it left.
+  __device__ __noinline__ void tick_timed() {
+    if (timing_lead) {
+      const long long now = clock64();
+      const int k = phase_slot();
+      timed->phase_cycles[k] += static_cast<unsigned long long>(now - phase_start);
+      phase_start = now;
+      const unsigned long long key = atomicExch(&timed->warp_slowest_key[barriers & 1u], 0ull);
+      if (key != 0) {
+        timed->warp_work_max[k] += key >> 8;
+        ++timed->slowest_warp[k][(key & 0xffu) % layer_max_timed_warps];
+      }
+    }
+    departed = clock64();
+    ++barriers;
+    ++phase;
   }
   __device__ void begin_step() { phase = 0; }
   __device__ void tick() {
-    if (!phase_cycles) return;
-    if (timing_lead) {
-      const long long now = clock64();
-      phase_cycles[phase < layer_phase_slots ? phase : layer_phase_slots - 1] +=
-          static_cast<unsigned long long>(now - phase_start);
-      phase_start = now;
-    }
-    ++phase;
+    if (timed) tick_timed();
   }
 
   __device__ void count(int slot, long long v) {
@@ -213,6 +244,7 @@ struct ClusterExec : MultiBlockExec<ClusterExec> {
   /// before it, in global or shared memory, is seen by every thread of the cluster after it.
   __device__ static void barrier() { cooperative_groups::this_cluster().sync(); }
   __device__ void sync() {
+    arrive();
     barrier();
     tick();
   }

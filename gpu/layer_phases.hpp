@@ -80,6 +80,8 @@ enum LayerFailure : int { failure_none = 0, failure_density, failure_velocity, f
 
 /// Barriers of a step timed apart (LayerScalars::phase_cycles); later ones share the last.
 inline constexpr int layer_phase_slots = 16;
+/// Warps whose work the phase timing tells apart (a cluster's most: 16 blocks of 128 threads).
+inline constexpr int layer_max_timed_warps = 64;
 
 /// The layer's scalars: the clock, the step bound's maxima, the boundary accumulators,
 /// counters, events and the first failure. (The cell list's frame is every thread's own,
@@ -109,6 +111,15 @@ struct LayerScalars {
   /// phase_cycles[k], k the barrier's place in the step (the first, from the step's start).
   int time_phases;
   unsigned long long phase_cycles[layer_phase_slots];
+  /// With time_phases, in the cluster layout, per barrier k of a step: each warp's cycles
+  /// from the barrier before to its arrival at this one (its own work, on its own SM's
+  /// clock), summed over the warps and the steps; the slowest warp's, summed over the steps;
+  /// and how often each warp was the slowest. A warp that arrives early waits for the
+  /// slowest: the difference is what the phase loses to the spread of its work.
+  unsigned long long warp_work_sum[layer_phase_slots];
+  unsigned long long warp_work_max[layer_phase_slots];
+  unsigned long long warp_slowest_key[2];  ///< this barrier's (work << 8 | warp), alternating
+  unsigned slowest_warp[layer_phase_slots][layer_max_timed_warps];
 };
 
 /// The arrays of one layer (host or device memory), n entries each unless said.

@@ -64,8 +64,21 @@ for k, path in enumerate(binaries):
           + f" s; median {median:.3f} s, {1e6 * median / steps:.1f} us a step")
     timed = summary(f"{k}_phases")
     if timed:
-        phases = {n: v for n, v in timed.get("counters", {}).items() if n.startswith("gpu_barrier_")}
+        counters = timed.get("counters", {})
+        phases = {n: v for n, v in counters.items()
+                  if n.startswith("gpu_barrier_") and n.endswith("_cycles_per_step")
+                  and "_warp_" not in n}
         if phases:
             print("   cycles a step from barrier to barrier: "
                   + " ".join(f"{n[12:14]}:{v:.0f}" for n, v in sorted(phases.items())))
+        # The warps' own work (the cluster layout): mean, slowest, the warp most often slowest.
+        for n in sorted(phases):
+            k = n[12:14]
+            mean = counters.get(f"gpu_barrier_{k}_warp_mean_cycles_per_step")
+            if mean is None:
+                continue
+            print(f"   {k}: warps' mean {mean:.0f}, slowest "
+                  f"{counters[f'gpu_barrier_{k}_warp_max_cycles_per_step']:.0f} (warp "
+                  f"{counters[f'gpu_barrier_{k}_slowest_warp']:.0f}, "
+                  f"{100 * counters[f'gpu_barrier_{k}_slowest_warp_share']:.0f}% of the time)")
 PY
