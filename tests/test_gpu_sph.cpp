@@ -265,6 +265,42 @@ TEST_CASE("gpu sph: backend = cuda runs the resident layer", "[gpu][sph]") {
   CHECK(sim.resident_layer()->run_seconds() > 0.0);
 }
 
+TEST_CASE("gpu sph: the phase timing gives each phase's warps in the cluster", "[gpu][sph]") {
+  require_device();
+  // The diagnostic of gpu/README.md ("Which warp a phase waits for"), read at the layer's
+  // first launch: the seed's 1000 particles, a cluster of 8 blocks of 128 threads.
+  setenv("BUBBLY_GPU_PHASE_TIMES", "1", 1);
+  ParticleSimulation sim(seed(5e-5, 2e-7, {"backend=\"cuda\""}));
+  sim.run_quiet();
+  unsetenv("BUBBLY_GPU_PHASE_TIMES");
+  Sums sums;
+  sim.resident_layer()->counters(sums);
+  const auto value = [&](const std::string& name) {
+    for (const auto& [n, v] : sums)
+      if (n == name) return v;
+    return -1.0;
+  };
+  const double warps = value("gpu_blocks") * value("gpu_threads_per_block") / 32.0;
+  REQUIRE(warps == 32.0);
+  for (int k = 0; k < 4; ++k) {  // the four barriers of every predictor-corrector step
+    const std::string p = fmt::format("gpu_barrier_{:02}_", k);
+    const double phase = value(p + "cycles_per_step"),
+                 mean = value(p + "warp_mean_cycles_per_step"),
+                 slowest = value(p + "warp_max_cycles_per_step");
+    std::printf("  %02d phase %.0f, warps' mean %.0f, slowest %.0f (warp %.0f, %.2f)\n", k, phase,
+                mean, slowest, value(p + "slowest_warp"), value(p + "slowest_warp_share"));
+    CHECK(mean > 0.0);
+    CHECK(slowest >= mean);
+    // A warp's work ends at its arrival, within the phase the lead measures from barrier to
+    // barrier (on other SMs' clocks, whose rates are the same).
+    CHECK(slowest <= 1.05 * phase);
+    CHECK(value(p + "slowest_warp") >= 0.0);
+    CHECK(value(p + "slowest_warp") < warps);
+    CHECK(value(p + "slowest_warp_share") > 0.0);
+    CHECK(value(p + "slowest_warp_share") <= 1.0);
+  }
+}
+
 TEST_CASE("gpu sph: an ensemble of layers in one launch, each as on the CPU alone",
           "[gpu][sph][ensemble]") {
   require_device();
