@@ -201,9 +201,9 @@ class EngineFor final : public ResidentLayer::Engine {
     // The warps' own work in each phase (the cluster layout): its mean, the slowest warp's,
     // and the warp most often the slowest with its share of the phase's occurrences.
     const double warps = device_->launch_blocks() * device_->launch_threads() / 32.0;
+    const auto per_step = [&](double v) { return v / static_cast<double>(steps); };
     for (int k = 0; k < gpu::layer_phase_slots; ++k) {
       if (scalars_.warp_work_sum[k] == 0) continue;
-      const auto per_step = [&](double v) { return v / static_cast<double>(steps); };
       out.emplace_back(fmt::format("gpu_barrier_{:02}_warp_mean_cycles_per_step", k),
                        per_step(static_cast<double>(scalars_.warp_work_sum[k]) / warps));
       out.emplace_back(fmt::format("gpu_barrier_{:02}_warp_max_cycles_per_step", k),

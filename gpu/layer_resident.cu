@@ -49,26 +49,33 @@ std::size_t aligned_bytes(std::size_t bytes) {
   return (bytes + array_alignment - 1) / array_alignment * array_alignment;
 }
 
-/// Bytes of a layer's per-particle arrays of n entries, one after another, each aligned.
-std::size_t block_bytes(std::size_t n) {
-  std::size_t bytes = 0;
+/// Calls fn(member, offset in the block, bytes) for every per-particle array of a layer of n
+/// entries, in the block's order: the one layout that allocation and copies share.
+template <class Fn>
+void for_each_block_member(std::size_t n, Fn&& fn) {
+  std::size_t offset = 0;
   for_each_member([&](auto f) {
     using T = std::remove_pointer_t<std::remove_reference_t<decltype(LayerArrays{}.*f)>>;
-    bytes += aligned_bytes(n * sizeof(T));
+    const std::size_t bytes = n * sizeof(T);
+    fn(f, offset, bytes);
+    offset += aligned_bytes(bytes);
   });
-  return bytes;
+}
+
+/// Bytes of a layer's per-particle arrays of n entries, one after another, each aligned.
+std::size_t block_bytes(std::size_t n) {
+  std::size_t end = 0;
+  for_each_block_member(
+      n, [&](auto, std::size_t offset, std::size_t bytes) { end = offset + aligned_bytes(bytes); });
+  return end;
 }
 
 /// Calls fn(host_array, offset in the block, bytes) for every per-particle array of a layer of
 /// n entries, in the block's order.
 template <class Fn>
 void for_each_block_array(const LayerArrays& h, std::size_t n, Fn&& fn) {
-  std::size_t offset = 0;
-  for_each_member([&](auto f) {
-    const std::size_t bytes = n * sizeof(*(h.*f));
-    fn(h.*f, offset, bytes);
-    offset += aligned_bytes(bytes);
-  });
+  for_each_block_member(
+      n, [&](auto f, std::size_t offset, std::size_t bytes) { fn(h.*f, offset, bytes); });
 }
 
 }  // namespace
@@ -176,11 +183,9 @@ DeviceLayers<Kernel>::DeviceLayers(const std::vector<Model>& models, int device,
     allocate(block, bytes, "cudaMalloc of the particle arrays");
     d.array_blocks.push_back(block);
     staging_bytes = std::max(staging_bytes, bytes);
-    std::size_t offset = 0;
-    for_each_member([&](auto f) {
+    for_each_block_member(n, [&](auto f, std::size_t offset, std::size_t) {
       auto*& p = a.*f;
       p = reinterpret_cast<std::remove_reference_t<decltype(p)>>(block + offset);
-      offset += aligned_bytes(n * sizeof(*p));
     });
     a.event_capacity = std::max<long>(4096, 4 * m.n);
     allocate(a.events, static_cast<std::size_t>(a.event_capacity), "cudaMalloc of the events");

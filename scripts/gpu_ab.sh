@@ -73,12 +73,12 @@ for k, path in enumerate(binaries):
                   + " ".join(f"{n[12:14]}:{v:.0f}" for n, v in sorted(phases.items())))
         # The warps' own work (the cluster layout): mean, slowest, the warp most often slowest.
         for n in sorted(phases):
-            k = n[12:14]
-            mean = counters.get(f"gpu_barrier_{k}_warp_mean_cycles_per_step")
+            at = f"gpu_barrier_{n[12:14]}_"
+            mean = counters.get(at + "warp_mean_cycles_per_step")
             if mean is None:
                 continue
-            print(f"   {k}: warps' mean {mean:.0f}, slowest "
-                  f"{counters[f'gpu_barrier_{k}_warp_max_cycles_per_step']:.0f} (warp "
-                  f"{counters[f'gpu_barrier_{k}_slowest_warp']:.0f}, "
-                  f"{100 * counters[f'gpu_barrier_{k}_slowest_warp_share']:.0f}% of the time)")
+            print(f"   {n[12:14]}: warps' mean {mean:.0f}, slowest "
+                  f"{counters[at + 'warp_max_cycles_per_step']:.0f} (warp "
+                  f"{counters[at + 'slowest_warp']:.0f}, "
+                  f"{100 * counters[at + 'slowest_warp_share']:.0f}% of the time)")
 PY
