@@ -541,14 +541,24 @@ BUBBLY_HD void layer_sweep(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
       A.s->near_count = count;
     });
   // The ambient on the outer boundary (SphHydro::outer_surface_sweep) acts on the particles
-  // within the kernel's reach of the outermost one: each takes its own in the sweep, after
-  // its pairs and its images as the CPU adds them, and lists itself for the sums.
+  // within the kernel's reach of the outermost one: each sums its own over the same pairs, in
+  // the same loop (the free end's warp would otherwise walk its candidates twice, and the
+  // sweep waits for it), adds it after its pairs and its images as the CPU adds them, and
+  // lists itself for the sums, its place in the list taken first so that the atomic's
+  // latency passes under the loop.
   const double reach_lo = frame.x_hi - M.radius;
   const auto pair_sums = [&](long il) {
     const int i = static_cast<int>(il);
-    double a[1] = {0.0}, drho = 0.0, mu = 0.0;
+    double a[1] = {0.0}, drho = 0.0, mu = 0.0, amb[1] = {0.0};
     const double xi = A.x[i], vi = A.v[i];
     const SphSelf si{A.rho[i], A.pr2[i], A.c[i]};
+    const bool outer = Momentum && M.outer_only && xi >= reach_lo;
+    unsigned long long outer_place = 0;
+    double inv_rho2_i = 0.0;
+    if (outer) {
+      outer_place = ex.increment(&A.s->outer_count);
+      inv_rho2_i = A.inv_rho2[i];
+    }
     int count = 0;
     const long slot = A.slot[i];
     const int ci = frame.cell(xi);
@@ -570,6 +580,8 @@ BUBBLY_HD void layer_sweep(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
       const double dv[1] = {vi - A.v[j]};
       sph_pair_rates<Momentum, Continuity>(rule, si, dx, dv, r2, A.m[j], A.rho[j], A.pr2[j], A.c[j],
                                            a, drho, mu);
+      if (outer)
+        ambient_surface_pair(rule, M.p_ambient, A.m[j], inv_rho2_i, A.inv_rho2[j], dx, r2, amb);
     }
     double acc = a[0];
     if (xi < M.radius) {
@@ -595,27 +607,16 @@ BUBBLY_HD void layer_sweep(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
       if constexpr (Continuity) drho += drho_w;
     }
     if constexpr (Momentum) {
-      if (M.outer_only && xi >= reach_lo) {
-        double amb[1] = {0.0};
-        if (count == 0) {
-          // Only the outermost particle itself can be lone and within reach of the end.
-          amb[0] = lone_surface_acceleration(M.p_ambient, M.face, A.m[i], true);
-        } else {
-          for (long s = b; s < e; ++s) {
-            const int j = A.by_cell[s];
-            const double dx[1] = {xi - A.x[j]};
-            const double r2 = dx[0] * dx[0];
-            if (r2 >= rule.r2max || j == i) continue;
-            ambient_surface_pair(rule, M.p_ambient, A.m[j], A.inv_rho2[i], A.inv_rho2[j], dx, r2,
-                                 amb);
-          }
-        }
+      if (outer) {
+        // Only the outermost particle itself can be lone and within reach of the end (and a
+        // lone one summed no pair above).
+        if (count == 0) amb[0] = lone_surface_acceleration(M.p_ambient, M.face, A.m[i], true);
         acc += amb[0];
         A.ambient_acc[i] = amb[0];
         // Its share of the ambient's power at the velocity the sweep saw, which the next
         // phase changes while the sums are taken.
         A.ambient_power[i] = A.m[i] * amb[0] * vi;
-        A.outer[ex.increment(&A.s->outer_count)] = i;
+        A.outer[outer_place] = i;
       }
       A.acc[i] = acc;
       A.neighbours[i] = count;
