@@ -198,24 +198,22 @@ class EngineFor final : public ResidentLayer::Engine {
         out.emplace_back(
             fmt::format("gpu_barrier_{:02}_cycles_per_step", k),
             static_cast<double>(scalars_.phase_cycles[k]) / static_cast<double>(steps));
-    // The warps' own work in each phase (the cluster layout): its mean, the slowest warp's,
-    // and the warp most often the slowest with its share of the phase's occurrences.
-    const double warps = device_->launch_blocks() * device_->launch_threads() / 32.0;
+    // The warps' own work in each phase (the cluster layout): its mean over the warps and
+    // the slowest warp's, per step, and which warp that is.
+    const int warps = device_->launch_blocks() * device_->launch_threads() / 32;
     const auto per_step = [&](double v) { return v / static_cast<double>(steps); };
     for (int k = 0; k < gpu::layer_phase_slots; ++k) {
-      if (scalars_.warp_work_sum[k] == 0) continue;
+      const unsigned long long* work = scalars_.warp_work[k];
+      const int counted = std::min(warps, gpu::layer_max_timed_warps);
+      const double sum = std::accumulate(work, work + counted, 0.0);
+      if (sum == 0.0) continue;
+      const auto* slowest = std::max_element(work, work + counted);
       out.emplace_back(fmt::format("gpu_barrier_{:02}_warp_mean_cycles_per_step", k),
-                       per_step(static_cast<double>(scalars_.warp_work_sum[k]) / warps));
-      out.emplace_back(fmt::format("gpu_barrier_{:02}_warp_max_cycles_per_step", k),
-                       per_step(static_cast<double>(scalars_.warp_work_max[k])));
-      const unsigned* slowest = scalars_.slowest_warp[k];
-      const auto* most = std::max_element(slowest, slowest + gpu::layer_max_timed_warps);
-      const double occurrences =
-          std::accumulate(slowest, slowest + gpu::layer_max_timed_warps, 0.0);
+                       per_step(sum / counted));
+      out.emplace_back(fmt::format("gpu_barrier_{:02}_slowest_warp_cycles_per_step", k),
+                       per_step(static_cast<double>(*slowest)));
       out.emplace_back(fmt::format("gpu_barrier_{:02}_slowest_warp", k),
-                       static_cast<double>(most - slowest));
-      out.emplace_back(fmt::format("gpu_barrier_{:02}_slowest_warp_share", k),
-                       occurrences > 0 ? *most / occurrences : 0.0);
+                       static_cast<double>(slowest - work));
     }
 #else
     (void)out;

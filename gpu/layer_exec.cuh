@@ -70,7 +70,6 @@ struct DeviceCounters {
   LayerScalars* timed = nullptr;  ///< null: not timed
   bool timing_lead = false;
   int phase = 0;
-  unsigned barriers = 0;  ///< every barrier of the launch, timed: the slot's alternation
   long long phase_start = 0;
   long long departed = 0;  ///< this thread's clock as it left the last barrier, timed
 
@@ -87,33 +86,25 @@ struct DeviceCounters {
   __device__ void arrive() {
     if (timed) offer_work();
   }
-  /// The warp's work added to the phase's sum and offered, with its number, as the barrier's
-  /// slowest (LayerScalars::warp_work_sum). Out of line: the kernel's barriers all call it,
-  /// and untimed runs should not carry its code on their path.
+  /// The warp's work added to its sum for the phase (LayerScalars::warp_work), by an atomic
+  /// whose answer is not waited for. Out of line: the kernel's barriers all call it, and
+  /// untimed runs should not carry its code on their path.
   __device__ __noinline__ void offer_work() {
     if ((threadIdx.x & 31u) != 0) return;
     const auto work = static_cast<unsigned long long>(clock64() - departed);
     const unsigned warp = (blockIdx.x * blockDim.x + threadIdx.x) / 32;
-    atomicAdd(&timed->warp_work_sum[phase_slot()], work);
-    atomicMax(&timed->warp_slowest_key[barriers & 1u], work << 8 | warp);
+    atomicAdd(&timed->warp_work[phase_slot()][warp % layer_max_timed_warps], work);
   }
-  /// After a barrier, timed: the lead adds the phase's cycles and takes the barrier's slowest
-  /// warp (clearing its slot: the next barrier's warps offer theirs in the other one, and this
-  /// one's next users come after the next barrier); every thread notes when it left.
+  /// After a barrier, timed: the lead adds the phase's cycles (again an atomic nobody waits
+  /// for); every thread notes when it left.
   __device__ __noinline__ void tick_timed() {
     if (timing_lead) {
       const long long now = clock64();
-      const int k = phase_slot();
-      timed->phase_cycles[k] += static_cast<unsigned long long>(now - phase_start);
+      atomicAdd(&timed->phase_cycles[phase_slot()],
+                static_cast<unsigned long long>(now - phase_start));
       phase_start = now;
-      const unsigned long long key = atomicExch(&timed->warp_slowest_key[barriers & 1u], 0ull);
-      if (key != 0) {
-        timed->warp_work_max[k] += key >> 8;
-        ++timed->slowest_warp[k][(key & 0xffu) % layer_max_timed_warps];
-      }
     }
     departed = clock64();
-    ++barriers;
     ++phase;
   }
   __device__ void begin_step() { phase = 0; }

@@ -111,15 +111,16 @@ struct LayerScalars {
   /// phase_cycles[k], k the barrier's place in the step (the first, from the step's start).
   int time_phases;
   unsigned long long phase_cycles[layer_phase_slots];
-  /// With time_phases, in the cluster layout, per barrier k of a step: each warp's cycles
-  /// from the barrier before to its arrival at this one (its own work, on its own SM's
-  /// clock), summed over the warps and the steps; the slowest warp's, summed over the steps;
-  /// and how often each warp was the slowest. A warp that arrives early waits for the
-  /// slowest: the difference is what the phase loses to the spread of its work.
-  unsigned long long warp_work_sum[layer_phase_slots];
-  unsigned long long warp_work_max[layer_phase_slots];
-  unsigned long long warp_slowest_key[2];  ///< this barrier's (work << 8 | warp), alternating
-  unsigned slowest_warp[layer_phase_slots][layer_max_timed_warps];
+  /// With time_phases, in the cluster layout, per barrier k of a step and warp w: the warp's
+  /// cycles from the barrier before to its arrival at this one (its own work, on its own SM's
+  /// clock), summed over the steps. A warp that arrives early waits for the slowest: the phase
+  /// against the slowest warp's work is what the phase loses to the barrier; the slowest
+  /// against the mean, what it loses to the spread of its work. Each warp adds its own with
+  /// an atomic whose answer nobody waits for: a per-step maximum would need a thread to read
+  /// and reset a slot at every barrier, and that thread's warp then pays the round trips in
+  /// every phase (the lead's, which shares warp 31 with the free end's particles, seemed the
+  /// slowest of the sweep for it).
+  unsigned long long warp_work[layer_phase_slots][layer_max_timed_warps];
 };
 
 /// The arrays of one layer (host or device memory), n entries each unless said.

@@ -71,14 +71,13 @@ for k, path in enumerate(binaries):
         if phases:
             print("   cycles a step from barrier to barrier: "
                   + " ".join(f"{n[12:14]}:{v:.0f}" for n, v in sorted(phases.items())))
-        # The warps' own work (the cluster layout): mean, slowest, the warp most often slowest.
+        # The warps' own work (the cluster layout): the mean, the slowest warp's and which.
         for n in sorted(phases):
             at = f"gpu_barrier_{n[12:14]}_"
             mean = counters.get(at + "warp_mean_cycles_per_step")
             if mean is None:
                 continue
             print(f"   {n[12:14]}: warps' mean {mean:.0f}, slowest "
-                  f"{counters[at + 'warp_max_cycles_per_step']:.0f} (warp "
-                  f"{counters[at + 'slowest_warp']:.0f}, "
-                  f"{100 * counters[at + 'slowest_warp_share']:.0f}% of the time)")
+                  f"{counters[at + 'slowest_warp_cycles_per_step']:.0f} (warp "
+                  f"{counters[at + 'slowest_warp']:.0f})")
 PY

@@ -286,9 +286,9 @@ TEST_CASE("gpu sph: the phase timing gives each phase's warps in the cluster", "
     const std::string p = fmt::format("gpu_barrier_{:02}_", k);
     const double phase = value(p + "cycles_per_step"),
                  mean = value(p + "warp_mean_cycles_per_step"),
-                 slowest = value(p + "warp_max_cycles_per_step");
-    std::printf("  %02d phase %.0f, warps' mean %.0f, slowest %.0f (warp %.0f, %.2f)\n", k, phase,
-                mean, slowest, value(p + "slowest_warp"), value(p + "slowest_warp_share"));
+                 slowest = value(p + "slowest_warp_cycles_per_step");
+    std::printf("  %02d phase %.0f, warps' mean %.0f, slowest %.0f (warp %.0f)\n", k, phase, mean,
+                slowest, value(p + "slowest_warp"));
     CHECK(mean > 0.0);
     CHECK(slowest >= mean);
     // A warp's work ends at its arrival, within the phase the lead measures from barrier to
@@ -296,8 +296,6 @@ TEST_CASE("gpu sph: the phase timing gives each phase's warps in the cluster", "
     CHECK(slowest <= 1.05 * phase);
     CHECK(value(p + "slowest_warp") >= 0.0);
     CHECK(value(p + "slowest_warp") < warps);
-    CHECK(value(p + "slowest_warp_share") > 0.0);
-    CHECK(value(p + "slowest_warp_share") <= 1.0);
   }
 }
 
