@@ -18,6 +18,38 @@ namespace bubbly::gpu {
 /// Doubles of shared memory a block reduction needs: two halves of 2 x 32.
 inline constexpr int block_reduction_doubles = 128;
 
+/// This thread's items i = first, first + stride, ... < n (stride a multiple of 32, first's
+/// lane its thread's), with its warp's trip count: every lane goes round as long as any lane of
+/// the warp has an item, and a lane past the end skips the body. A loop that lanes leave on
+/// their own counts splits a warp whose last lanes have no particle (the seed's warp 31: 8
+/// particles, 24 idle lanes) into two groups that the compiler does not bring together again
+/// before the reduction that follows; its shuffles and its barrier then take the path for a
+/// divergent warp, one group at a time: 4,500 cycles a phase more than any other warp's, on
+/// the step's critical path in the sweep (docs/performance.md). The items and their order in
+/// each thread are the same.
+template <class F>
+__device__ void warp_strided(long first, long stride, long n, F&& f) {
+  const long lane = threadIdx.x & 31u;
+  for (long base = first - lane; base < n; base += stride)
+    if (base + lane < n) f(base + lane);
+}
+/// max_over and max_pair_over (gpu/layer_phases.hpp) by warp_strided.
+template <class F>
+__device__ double warp_strided_max(long first, long stride, long n, double init, F&& f) {
+  double m = init;
+  warp_strided(first, stride, n, [&](long i) {
+    const double x = f(i);
+    if (m < x) m = x;
+  });
+  return m;
+}
+template <class F>
+__device__ MaxPair warp_strided_max_pair(long first, long stride, long n, MaxPair init, F&& f) {
+  MaxPair m = init;
+  warp_strided(first, stride, n, [&](long i) { raise_pair(m, f(i)); });
+  return m;
+}
+
 /// The half of `shared` for the next block reduction. The halves alternate (`parity` flips
 /// per call, the same in every thread): a thread writes a half again only after the next
 /// call's barrier, which every reader of its last contents has passed.
@@ -135,28 +167,29 @@ struct BlockExec : DeviceCounters {
 
   template <class F>
   __device__ void for_each(long n, F&& f) {
-    for (long i = threadIdx.x; i < n; i += blockDim.x) f(i);
+    warp_strided(threadIdx.x, blockDim.x, n, f);
     __syncthreads();
     tick();
   }
   template <class F>
   __device__ bool any(long n, F&& f) {
     int r = 0;
-    for (long i = threadIdx.x; i < n; i += blockDim.x) r |= f(i) ? 1 : 0;
+    warp_strided(threadIdx.x, blockDim.x, n, [&](long i) { r |= f(i) ? 1 : 0; });
     const bool result = __syncthreads_or(r) != 0;
     tick();
     return result;
   }
   template <class F>
   __device__ double max(long n, double init, F&& f) {
-    const double m = block_max(shared, parity, max_over(threadIdx.x, blockDim.x, n, init, f));
+    const double m =
+        block_max(shared, parity, warp_strided_max(threadIdx.x, blockDim.x, n, init, f));
     tick();
     return m;
   }
   template <class F>
   __device__ MaxPair max_pair(long n, MaxPair init, F&& f) {
     const MaxPair m =
-        block_max_pair(shared, parity, max_pair_over(threadIdx.x, blockDim.x, n, init, f));
+        block_max_pair(shared, parity, warp_strided_max_pair(threadIdx.x, blockDim.x, n, init, f));
     tick();
     return m;
   }
@@ -172,7 +205,7 @@ struct BlockExec : DeviceCounters {
   }
   template <class F>
   __device__ void pass(long n, F&& f) {
-    for (long i = threadIdx.x; i < n; i += blockDim.x) f(i);
+    warp_strided(threadIdx.x, blockDim.x, n, f);
   }
   __device__ void flush(unsigned long long* totals) {
     add_counts(totals);
@@ -192,7 +225,7 @@ struct MultiBlockExec : DeviceCounters {
 
   template <class F>
   __device__ void for_each(long n, F&& f) {
-    for (long i = first(); i < n; i += stride()) f(i);
+    warp_strided(first(), stride(), n, f);
     self().sync();
   }
   template <class F>
@@ -206,7 +239,7 @@ struct MultiBlockExec : DeviceCounters {
   }
   template <class F>
   __device__ void pass(long n, F&& f) {
-    for (long i = first(); i < n; i += stride()) f(i);
+    warp_strided(first(), stride(), n, f);
   }
   __device__ void flush(unsigned long long* totals) {
     add_counts(totals);
@@ -285,20 +318,20 @@ struct ClusterExec : MultiBlockExec<ClusterExec> {
   template <class F>
   __device__ bool any(long n, F&& f) {
     bool r = false;
-    for (long i = first(); i < n; i += stride()) r = f(i) || r;
+    warp_strided(first(), stride(), n, [&](long i) { r = f(i) || r; });
     double m[1] = {r ? 1.0 : 0.0};
     combine(m);
     return m[0] > 0.0;
   }
   template <class F>
   __device__ double max(long n, double init, F&& f) {
-    double m[1] = {max_over(first(), stride(), n, init, f)};
+    double m[1] = {warp_strided_max(first(), stride(), n, init, f)};
     combine(m);
     return m[0];
   }
   template <class F>
   __device__ MaxPair max_pair(long n, MaxPair init, F&& f) {
-    const MaxPair p = max_pair_over(first(), stride(), n, init, f);
+    const MaxPair p = warp_strided_max_pair(first(), stride(), n, init, f);
     double m[2] = {p.a, p.b};
     combine(m);
     return {m[0], m[1]};
@@ -358,17 +391,18 @@ struct GridExec : MultiBlockExec<GridExec> {
   template <class F>
   __device__ bool any(long n, F&& f) {
     int r = 0;
-    for (long i = first(); i < n; i += stride()) r |= f(i) ? 1 : 0;
+    warp_strided(first(), stride(), n, [&](long i) { r |= f(i) ? 1 : 0; });
     return combine(__syncthreads_or(r) ? 1ull : 0ull) != 0;
   }
   template <class F>
   __device__ double max(long n, double init, F&& f) {
-    const double m = max_over(first(), stride(), n, init, f);
+    const double m = warp_strided_max(first(), stride(), n, init, f);
     return from_ordered_key(combine(ordered_key(block_max(shared, parity, m))));
   }
   template <class F>
   __device__ MaxPair max_pair(long n, MaxPair init, F&& f) {
-    const MaxPair m = block_max_pair(shared, parity, max_pair_over(first(), stride(), n, init, f));
+    const MaxPair m =
+        block_max_pair(shared, parity, warp_strided_max_pair(first(), stride(), n, init, f));
     unsigned long long a = ordered_key(m.a), b = ordered_key(m.b);
     combine(a, b);
     return {from_ordered_key(a), from_ordered_key(b)};
