@@ -118,8 +118,7 @@ struct LayerScalars {
   /// against the mean, what it loses to the spread of its work. Each warp adds its own with
   /// an atomic whose answer nobody waits for: a per-step maximum would need a thread to read
   /// and reset a slot at every barrier, and that thread's warp then pays the round trips in
-  /// every phase (the lead's, which shares warp 31 with the free end's particles, seemed the
-  /// slowest of the sweep for it).
+  /// every phase.
   unsigned long long warp_work[layer_phase_slots][layer_max_timed_warps];
 };
 
