@@ -135,9 +135,12 @@ template <class Kernel>
 void DeviceLayers<Kernel>::Impl::find_shape(ode::Method method) {
   if (!cluster() || shape.blocks != 0) return;
   const long n = models[0].n;
-  // A particle per thread where 16 blocks allow it, the fewest blocks that do; fewer where
-  // the device takes no cluster this large.
-  const long preferred = (n + cluster_block_size - 1) / cluster_block_size;
+  // A particle per thread where 16 blocks allow it, the fewest blocks that do, and a warp
+  // beyond the particles' for the lead (the cluster's last thread), whose one-thread work
+  // would otherwise hold up the warp of the last particles at every barrier; fewer where the
+  // device takes no cluster this large.
+  const long particle_warps = (n + 31) / 32;
+  const long preferred = ((particle_warps + 1) * 32 + cluster_block_size - 1) / cluster_block_size;
   auto blocks = static_cast<unsigned>(std::clamp<long>(preferred, 2, cluster_max_blocks));
   for (; blocks >= 2; blocks /= 2) {
     const detail::ClusterShape candidate{blocks, static_cast<unsigned>(cluster_block_size)};

@@ -268,7 +268,8 @@ TEST_CASE("gpu sph: backend = cuda runs the resident layer", "[gpu][sph]") {
 TEST_CASE("gpu sph: the phase timing gives each phase's warps in the cluster", "[gpu][sph]") {
   require_device();
   // The diagnostic of gpu/README.md ("Which warp a phase waits for"), read at the layer's
-  // first launch: the seed's 1000 particles, a cluster of 8 blocks of 128 threads.
+  // first launch: the seed's 1000 particles, a cluster of 9 blocks of 128 threads (32 warps
+  // for the particles and the lead's, gpu/layer_resident.cu find_shape).
   setenv("BUBBLY_GPU_PHASE_TIMES", "1", 1);
   ParticleSimulation sim(seed(5e-5, 2e-7, {"backend=\"cuda\""}));
   sim.run_quiet();
@@ -281,7 +282,7 @@ TEST_CASE("gpu sph: the phase timing gives each phase's warps in the cluster", "
     return -1.0;
   };
   const double warps = value("gpu_blocks") * value("gpu_threads_per_block") / 32.0;
-  REQUIRE(warps == 32.0);
+  REQUIRE(warps == 36.0);
   for (int k = 0; k < 4; ++k) {  // the four barriers of every predictor-corrector step
     const std::string p = fmt::format("gpu_barrier_{:02}_", k);
     const double phase = value(p + "cycles_per_step"),
