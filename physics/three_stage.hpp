@@ -78,6 +78,7 @@ BUBBLY_HD inline FoamState foam_equilibrium(const Tait& t, const VoidGas& g, dou
   double lo = std::log(1e-6), hi = std::log(1e12);
   double s = p_start > 1e-6 && p_start < 1e12 ? std::log(p_start) : std::log(g.p_g0);
   int k = 0;
+  double last_newton = 0.0;  // the last step, where it was Newton's (0 at the start, bisected)
   while (k < 200) {
     double d;
     const double fs = f(s, d);
@@ -87,15 +88,32 @@ BUBBLY_HD inline FoamState foam_equilibrium(const Tait& t, const VoidGas& g, dou
     else
       hi = s;
     double next = s - fs / d;
+    const double step = next - s;
     // A Newton step below the tolerance is the answer, taken before the bracket is checked:
     // such a step may round to s itself, which is an end of the bracket, and bisecting then
     // would throw the converged root away for the middle of what may still be the initial
     // bracket (1e-6 ... 1e12 Pa), a score of iterations to come back.
-    if (std::abs(next - s) < 1e-14) {
+    if (std::abs(step) < 1e-14) {
       s = next;
       break;
     }
-    if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+    if (next > lo && next < hi) {
+      // Newton's convergence is quadratic: the step after this one would be about
+      // c step^2, c = f''/(2 f') estimated by the last two steps as |step| / last^2. Where
+      // that is below 1e-15 (under the rounding of s = log p for p above 3 kPa) another
+      // evaluation, which would only confirm it, is saved: it is a whole closure's length on
+      // the path of a GPU phase that waits for its foam particles.
+      const double size = std::abs(step);
+      if (last_newton != 0.0 && size < 0.1 * std::abs(last_newton) &&
+          size * size * size < 1e-15 * last_newton * last_newton) {
+        s = next;
+        break;
+      }
+      last_newton = step;
+    } else {
+      next = 0.5 * (lo + hi);
+      last_newton = 0.0;
+    }
     if (std::abs(next - s) < 1e-14 || hi - lo < 1e-14) {
       s = next;
       break;

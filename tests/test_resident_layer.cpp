@@ -296,7 +296,7 @@ TEST_CASE("resident layer: the bubbles' critical path is the slowest particle's 
 TEST_CASE("resident layer: the foam's closures wait on a few Newton steps, not a bisection",
           "[resident]") {
   // The foam's closure is an iteration (foam_equilibrium) from the particle's last pressure,
-  // which a step moves little: Newton's method converges quadratically from there, in 3 to 8
+  // which a step moves little: Newton's method converges quadratically from there, in 2 to 4
   // evaluations from starts 0.1% to 10% off the root (tests/test_stages.cpp). The emulation
   // sums, over the phases that close foam particles, the most evaluations one closure took:
   // the device's phases wait that long for the slowest. The seed layer at L/100 to 0.3 ms

@@ -277,7 +277,9 @@ TEST_CASE("the foam's pressure: the root of its mixture equation in a few Newton
   // equation, written here with std::pow: its residual changes sign across the answer. The
   // starts are a little off the root on either side, as a particle's last pressure is; from
   // such starts Newton's method converges quadratically, and the solver once took up to 43
-  // evaluations there (a converged step that rounded to the bracket's end was bisected).
+  // evaluations there (a converged step that rounded to the bracket's end was bisected). It
+  // stops where the next step, estimated from the last two, would be below s's rounding: 2 to
+  // 4 evaluations from these starts (3 to 8 while it took that step too).
   const IkwParams seed;
   const Tait t = Tait::from(seed.liquid);
   const VoidGas gas{equilibrium_gas_pressure(seed.wall, seed.p1, seed.R0), seed.K0,
@@ -292,7 +294,7 @@ TEST_CASE("the foam's pressure: the root of its mixture equation in a few Newton
     for (double off : {0.9, 0.99, 0.999, 1.001, 1.01, 1.1}) {
       INFO("rho " << rho << " kg/m^3, start " << off << " p");
       const FoamState f = foam_equilibrium(t, gas, rho, off * root);
-      CHECK(f.evaluations <= 8);
+      CHECK(f.evaluations <= 5);
       CHECK(residual(rho, f.p * (1.0 - 1e-12)) > 0.0);
       CHECK(residual(rho, f.p * (1.0 + 1e-12)) < 0.0);
       CHECK(f.K == Approx(rho * gas.K0 / gas.rho1 * std::pow(gas.p_g0 / f.p, 1.0 / gas.gamma))
