@@ -135,26 +135,30 @@ template <class Kernel>
 void DeviceLayers<Kernel>::Impl::find_shape(ode::Method method) {
   if (!cluster() || shape.blocks != 0) return;
   const long n = models[0].n;
-  // A particle per thread where 16 blocks allow it, the fewest blocks that do, and a warp
-  // beyond the particles' for the lead (the cluster's last thread), whose one-thread work
-  // would otherwise hold up the warp of the last particles at every barrier; fewer where the
-  // device takes no cluster this large.
-  const long particle_warps = (n + 31) / 32;
-  const long preferred = ((particle_warps + 1) * 32 + cluster_block_size - 1) / cluster_block_size;
-  auto blocks = static_cast<unsigned>(std::clamp<long>(preferred, 2, cluster_max_blocks));
-  for (; blocks >= 2; blocks /= 2) {
+  const auto fits = [&](unsigned blocks) {
     const detail::ClusterShape candidate{blocks, static_cast<unsigned>(cluster_block_size)};
-    bool fits = false;
+    bool ok = false;
     check(
-        fma ? detail::cluster_shape_fits<detail::FusedMultiplyAdd, Kernel>(method, candidate, fits)
-            : detail::cluster_shape_fits<detail::NoFusedMultiplyAdd, Kernel>(method, candidate,
-                                                                             fits),
+        fma ? detail::cluster_shape_fits<detail::FusedMultiplyAdd, Kernel>(method, candidate, ok)
+            : detail::cluster_shape_fits<detail::NoFusedMultiplyAdd, Kernel>(method, candidate, ok),
         "asking whether a cluster fits");
-    if (fits) {
-      shape = candidate;
-      return;
-    }
-  }
+    if (ok) shape = candidate;
+    return ok;
+  };
+  // A particle per thread and a warp beyond the particles' for the lead (the cluster's last
+  // thread), whose one-thread work would otherwise hold up the warp of the last particles at
+  // every barrier, where 16 blocks allow it and the device takes a cluster that large (a
+  // cluster of more than 8 is not portable); else a particle per thread in the fewest blocks
+  // that do, and fewer blocks where the device takes no cluster that large.
+  const long with_lead_warp =
+      ((n + 31) / 32 * 32 + 32 + cluster_block_size - 1) / cluster_block_size;
+  if (with_lead_warp >= 2 && with_lead_warp <= cluster_max_blocks &&
+      fits(static_cast<unsigned>(with_lead_warp)))
+    return;
+  const long one_per_thread = (n + cluster_block_size - 1) / cluster_block_size;
+  for (auto blocks = static_cast<unsigned>(std::clamp<long>(one_per_thread, 2, cluster_max_blocks));
+       blocks >= 2; blocks /= 2)
+    if (fits(blocks)) return;
   if (chosen)
     throw std::runtime_error("no thread-block cluster for " + std::to_string(n) +
                              " particles fits on this device (cuda_layout = \"cluster\")");
