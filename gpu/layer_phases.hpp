@@ -97,6 +97,11 @@ struct LayerScalars {
   /// Whether the last order by (cell, index) was still sorted at the sweep that checked it: 1
   /// from the predictor's phase, lowered to 0 by any item that found its successor out of order.
   int order_kept;
+  /// Whether the last order by x (by_x) still holds at the end positions of a step: lowered
+  /// in the closure's pass of layer_finish_gas by any position whose successor is before it,
+  /// read after its barrier, and back to 1 once every reader has passed the next (0 at the
+  /// start: not yet known, the order's own check is taken).
+  int x_order_kept;
   unsigned long long outer_count;  ///< entries of LayerArrays::outer (0 between sweeps)
   unsigned long long stats[layer_stat_count];
   unsigned long long event_count;
@@ -801,7 +806,13 @@ BUBBLY_HD double layer_finish_gas(Exec& ex, const LayerModel<Kernel, Medium>& M,
                                   const LayerArrays& A, double t, long step) {
   const long n = M.n;
   const double weight = rate_filter_weight(t - A.s->t_last, M.rate_window);
+  // The last order by x is checked against the end positions in this pass (position i and
+  // its successor), where the foam's pass would otherwise check it in a phase of its own.
+  const bool by_x_checked = A.s->by_x_ready && !M.continuity_rate;
+  const auto x_before = [&](int a, int b) { return A.x[a] < A.x[b]; };
   const MaxPair first = ex.max_pair(n, {0.0, 0.0}, [&](long i) {
+    if (by_x_checked && i + 1 < n && x_before(A.by_x[i + 1], A.by_x[i]))
+      ex.lower(&A.s->x_order_kept, 0);
     if (A.entered[i] == 2) A.entered[i] = 1;  // came back at the last step: filter from now
     layer_closure(ex, M, A, i);
     if (leaves_bubbles(A.stage[i], A.K[i], M.K_switch))
@@ -816,7 +827,10 @@ BUBBLY_HD double layer_finish_gas(Exec& ex, const LayerModel<Kernel, Medium>& M,
     return MaxPair{0.0, layer_ring_rate(M, A, i)};
   });
   ex.lead([&] { A.s->t_last = t; });  // read at the next step, after this one's barriers
-  if (!(first.a > 0.0)) return first.b;
+  if (!(first.a > 0.0)) {
+    ex.lead([&] { A.s->x_order_kept = 1; });  // nobody reads it in this step
+    return first.b;
+  }
   const double rho0 = M.law.medium.tait.rho0;
   // A stage-2 particle with its rate of K: the filter, then stage 2 -> 3 if it is alone.
   auto finish_foam = [&](long i, double rate) {
@@ -836,7 +850,10 @@ BUBBLY_HD double layer_finish_gas(Exec& ex, const LayerModel<Kernel, Medium>& M,
     ex.for_each(n, [&](long i) { A.by_x[i] = static_cast<int>(i); });
     ex.lead([&] { A.s->by_x_ready = 1; });
   }
-  detail::transposition_sort(ex, A.by_x, n, [&](int a, int b) { return A.x[a] < A.x[b]; });
+  if (!by_x_checked)
+    detail::transposition_sort(ex, A.by_x, n, x_before);
+  else if (!A.s->x_order_kept)
+    detail::transposition_passes(ex, A.by_x, n, x_before);
   // The cell rates read the neighbours' x and v, which this pass does not change.
   ex.for_each(n, [&](long k) {
     const int i = A.by_x[k];
@@ -846,6 +863,7 @@ BUBBLY_HD double layer_finish_gas(Exec& ex, const LayerModel<Kernel, Medium>& M,
                                   A.x[hi], A.v[hi], true);
     finish_foam(i, A.rate[i]);
   });
+  ex.lead([&] { A.s->x_order_kept = 1; });  // every reader has passed the pass's barrier
   return first.b;
 }
 
