@@ -471,10 +471,14 @@ ode::BatchResult BubbleBatch::integrate(const GasPhaseSettings& s, const BubbleM
           }
         }
         // frozen_density: the closed system of model.md §2, the liquid around the bubble
-        // compressed as it grows.
+        // compressed as it grows; its gas pressure taken about the step's first radius.
         return ode::integrate_batch(
-            s.method, [&](long k) { return sys.at_density(f.rho[element(k)]); }, m, t0, t1, arrays,
-            tol, s.control, s.threads);
+            s.method,
+            [&](long k) {
+              const std::size_t i = element(k);
+              return sys.at_density(f.rho[i]).about(f.R[i]);
+            },
+            m, t0, t1, arrays, tol, s.control, s.threads);
       },
       medium);
 }

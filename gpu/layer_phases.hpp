@@ -387,7 +387,8 @@ BUBBLY_HD void layer_bubble(Exec& ex, const LayerModel<Kernel, Medium>& M, const
                             long i, double t, double dt) {
   static_assert(Medium::size == 2, "the layer carries (R, R') per particle");
   if (A.stage[i] == stage_bubbly) {
-    const Medium sys = M.law.medium.at_density(A.rho[i]);
+    // Its gas pressure taken about the step's first radius, as the CPU's batch takes it.
+    const Medium sys = M.law.medium.at_density(A.rho[i]).about(A.R[i]);
     double y[Medium::size] = {A.R[i], A.Rdot[i]};
     double h = A.h_bubble[i];
     ode::Stats st;

@@ -117,6 +117,11 @@ struct BubbleSystem {
     return s;
   }
 
+  /// The system of a bubble step from radius R, as IkwParticleSystem::about: here the same
+  /// system, since the laws' gas pressure depends on their gas content too and is taken by the
+  /// power (gas_pressure below).
+  BUBBLY_HD BubbleSystem about(double) const { return *this; }
+
   /// The state at t = 0: R0 at rest (or R'0), the laws' initial states.
   void initial_state(double R0, double Rdot0, double* y) const {
     y[0] = R0;

@@ -57,6 +57,18 @@ struct IkwParticleSystem {
   double rho_ratio;     ///< rho / rho0, so that rho_l / rho0 = rho_ratio / (1 - K)
   double gas_coef;      ///< p_g0 R0^(3 gamma), so that p_g = gas_coef R^(-3 gamma)
   double gas_exponent;  ///< -3 gamma
+  // The gas pressure about a reference radius R_ref (about()): p_g(R) = p_g(R_ref) (1 + u)^a,
+  // u = (R - R_ref) / R_ref, a = -3 gamma, by the binomial series where it is exact to
+  // rounding. In the seed a bubble's half-step moves R by 5e-6 to 8e-4 of itself after the
+  // first 20 us, so every stage of its step takes the series, and only the reference pays a
+  // power.
+  static constexpr int gas_series_terms = 8;
+  double gas_series[gas_series_terms] = {};  ///< binomial coefficients C(a, k), k = 1 ... 8
+  double gas_series_reach = 0.0;  ///< |u| within which the series' remainder is below 2^-59
+  double gas_ref_R = 0.0;         ///< R_ref
+  double gas_ref_inv_R = 0.0;     ///< 1 / R_ref
+  double gas_ref_p = 0.0;         ///< p_g(R_ref)
+  double gas_ref_reach = -1.0;    ///< gas_series_reach about R_ref; -1 without a reference
 
   /// The system of a particle of mixture density rho in a medium that started in state p.
   static IkwParticleSystem make(const IkwParams& p, double rho) {
@@ -64,15 +76,36 @@ struct IkwParticleSystem {
     const double rho_l1 = tait_density(t, p.p1);
     const double p_g0 = equilibrium_gas_pressure(p.wall, p.p1, p.R0);
     const double k = p.K0 * rho / (rho_l1 * (1.0 - p.K0) * p.R0 * p.R0 * p.R0);
-    return {t,
-            {p_g0, p.R0, p.gamma},
-            p.wall,
-            rho,
-            k,
-            1.0 / rho,
-            rho / t.rho0,
-            p_g0 * std::pow(p.R0, 3.0 * p.gamma),
-            -3.0 * p.gamma};
+    IkwParticleSystem s{t,
+                        {p_g0, p.R0, p.gamma},
+                        p.wall,
+                        rho,
+                        k,
+                        1.0 / rho,
+                        rho / t.rho0,
+                        p_g0 * std::pow(p.R0, 3.0 * p.gamma),
+                        -3.0 * p.gamma};
+    s.gas_series_reach = binomial_series(s.gas_exponent, s.gas_series);
+    return s;
+  }
+
+  /// The coefficients C(a, k), k = 1 ... gas_series_terms, of (1 + u)^a = 1 + sum C(a, k) u^k,
+  /// into c; returns the |u| within which the sum's remainder after them is below 2^-59 of
+  /// the sum (0 for a non-finite a). The first term left out, |C(a, 9)| |u|^9, is held to 2^-60;
+  /// the rest to as much again, since beyond it each term is at most half the one before
+  /// (|C(a, k + 1) / C(a, k)| |u| = |a - k| |u| / (k + 1) <= 1/2); and |u| <= 1/2, where
+  /// R - R_ref is exact (Sterbenz). For gamma = 1.4 the reach is 5.3e-3.
+  static double binomial_series(double a, double* c) {
+    constexpr int n = gas_series_terms;
+    double term = 1.0;
+    for (int k = 1; k <= n; ++k) c[k - 1] = term *= (a - (k - 1)) / k;
+    const double next = std::fabs(term * (a - n) / (n + 1));
+    if (!std::isfinite(next)) return 0.0;
+    // |a - k| / (k + 1) for k > n is largest at k = n + 1 or tends to 1.
+    const double ratio = std::fmax(1.0, (std::fabs(a) + n + 1) / (n + 2));
+    double reach = std::fmin(0.5, 0.5 / ratio);
+    if (next > 0.0) reach = std::fmin(reach, std::pow(0x1p-60 / next, 1.0 / (n + 1)));
+    return reach;
   }
 
   /// The same medium at another frozen density: only the density-dependent constants change
@@ -99,10 +132,36 @@ struct IkwParticleSystem {
                : std::pow(ratio, tait.n - extra);
   }
 
-  /// p_g at radius R (polytropic_gas_pressure) with the folded constants. exp(log) rather than
-  /// pow: 8% less time per step in bench ode, 1e-15 relative difference; on the GPU pow is a
-  /// call of its own (the accurate pow), which the closure and the ring rate paid every step.
+  /// The same system with its gas pressure taken about radius R (gas_ref_*): a bubble step
+  /// from R builds its system so. One power here; the right-hand sides near R pay none. A
+  /// radius that is not positive and finite leaves the system as it is.
+  BUBBLY_HD IkwParticleSystem about(double R) const {
+    IkwParticleSystem s = *this;
+    if (R > 0.0 && R < INFINITY) {
+      s.gas_ref_R = R;
+      s.gas_ref_inv_R = 1.0 / R;
+      s.gas_ref_p = power_gas_pressure(R);
+      s.gas_ref_reach = gas_series_reach;
+    }
+    return s;
+  }
+
+  /// p_g at radius R (polytropic_gas_pressure) with the folded constants: about the reference
+  /// by the series where it holds (within gas_ref_reach), else by the power.
   BUBBLY_HD double folded_gas_pressure(double R) const {
+    const double u = (R - gas_ref_R) * gas_ref_inv_R;
+    if (!(std::fabs(u) <= gas_ref_reach)) return power_gas_pressure(R);
+    // Estrin's scheme: four products deep where Horner's rule is eight (the stage waits for it).
+    static_assert(gas_series_terms == 8, "the scheme below sums eight terms");
+    const double* c = gas_series;
+    const double u2 = u * u, u4 = u2 * u2;
+    const double sum = (c[0] + c[1] * u + (c[2] + c[3] * u) * u2) +
+                       (c[4] + c[5] * u + (c[6] + c[7] * u) * u2) * u4;
+    return gas_ref_p * (1.0 + u * sum);
+  }
+  /// p_g by the power. exp(log) rather than pow: 8% less time per step in bench ode, 1e-15
+  /// relative difference; on the GPU pow is a call of its own (the accurate pow).
+  BUBBLY_HD double power_gas_pressure(double R) const {
     return gas_coef * std::exp(gas_exponent * std::log(R));
   }
   struct FoldedGasPressure {

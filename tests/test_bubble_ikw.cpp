@@ -141,4 +141,47 @@ TEST_CASE("IKW particle: cvode error falls with rtol", "[bubble][ikw]") {
   CHECK(s.errors.back() < 1e-5);
 }
 
-
+// The gas pressure about a reference radius (IkwParticleSystem::about, the binomial series of
+// (1 + u)^(-3 gamma) within its reach) against the power in long double: p_g(R_ref) (R /
+// R_ref)^(-3 gamma) by powl, with the reference's own p_g as the system holds it. The series'
+// remainder is held below 2^-59 of the sum, so what is left is its rounding: the sum's last add
+// and the product with p_g(R_ref), each at most 2^-53 of its result (half an ulp, for a result
+// just above a power of two), and the terms' and u's, |a u| < 0.03 times as much.
+TEST_CASE("IKW particle: the gas pressure about a radius is the power's to rounding",
+          "[bubble][ikw]") {
+  for (const double gamma : {1.0, 1.4, 5.0 / 3.0, 3.0, 10.0}) {
+    IkwParams p = params;
+    p.gamma = gamma;
+    const IkwParticleSystem base = IkwParticleSystem::make(p, rho_frozen);
+    const double reach = base.gas_series_reach;
+    CAPTURE(gamma, reach);
+    REQUIRE(reach > 1e-3);  // wider than a split step's change of R in the seed
+    REQUIRE(reach <= 0.5);
+    double worst = 0.0;
+    for (const double R_ref : {5e-6, 3.7e-5, 1e-3}) {
+      const IkwParticleSystem s = base.about(R_ref);
+      CHECK(s.folded_gas_pressure(R_ref) == s.power_gas_pressure(R_ref));  // u = 0: the power's
+      for (int j = -200; j <= 200; ++j) {
+        const double R = R_ref * (1.0 + reach * j / 200.0);
+        const long double u = (static_cast<long double>(R) - R_ref) / R_ref;
+        if (std::fabs(static_cast<double>(u)) > reach) continue;  // R's own rounding at the ends
+        const long double exact =
+            static_cast<long double>(s.gas_ref_p) * powl(1.0L + u, -3.0L * gamma);
+        const double e = static_cast<double>(std::fabs(s.folded_gas_pressure(R) / exact - 1.0L));
+        worst = std::fmax(worst, e);
+      }
+      // Beyond the reach, and with no reference, the power itself.
+      for (const double R :
+           {R_ref * (1.0 + 1.01 * reach), R_ref * (1.0 - 1.01 * reach), 0.5 * R_ref})
+        CHECK(s.folded_gas_pressure(R) == s.power_gas_pressure(R));
+      CHECK(base.folded_gas_pressure(R_ref * (1.0 + 0.5 * reach)) ==
+            base.power_gas_pressure(R_ref * (1.0 + 0.5 * reach)));
+      CHECK(std::isnan(s.folded_gas_pressure(NAN)));
+    }
+    CAPTURE(worst / 0x1p-53);
+    CHECK(worst <= 2.1 * 0x1p-53);
+  }
+  // A radius that is no radius leaves the system without a reference.
+  for (const double R : {0.0, -1e-6, double{INFINITY}, double{NAN}})
+    CHECK(sys.about(R).gas_ref_reach < 0.0);
+}
