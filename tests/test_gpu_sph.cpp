@@ -58,6 +58,10 @@ double difference(ParticleSimulation& gpu, ParticleSimulation& cpu,
 std::string one_ulp_up(double p_initial = 1.519875e7) {
   return fmt::format("sph.p_initial={:.17g}", std::nextafter(p_initial, 2.0 * p_initial));
 }
+/// The same, one ulp down.
+std::string one_ulp_down(double p_initial = 1.519875e7) {
+  return fmt::format("sph.p_initial={:.17g}", std::nextafter(p_initial, 0.0));
+}
 
 /// The yardstick for round-off: the CPU's own spread, its run against the same run with the
 /// initial pressure one ulp up. The device's exp, log and pow differ from glibc's by an ulp
@@ -65,19 +69,27 @@ std::string one_ulp_up(double p_initial = 1.519875e7) {
 /// disturbed once by an ulp is; it is required to be within `factor` times that (an ulp at
 /// every step against one at the start), per field, plus an ulp of the field's scale. Prints
 /// both differences per field.
+/// With several runs one ulp away (`cpu_ulps`), the spread is the largest of theirs.
 void check_within_round_off(ParticleSimulation& gpu, ParticleSimulation& cpu,
-                            ParticleSimulation& cpu_ulp, const std::vector<std::string>& fields,
-                            double factor = 10.0) {
+                            const std::vector<ParticleSimulation*>& cpu_ulps,
+                            const std::vector<std::string>& fields, double factor = 10.0) {
   std::printf("  field  GPU - CPU  CPU(ulp) - CPU\n");
   for (const auto& f : fields) {
     const auto ref = test::concatenated_fields(cpu.store(), {f});
     const double d = test::relative_difference(test::concatenated_fields(gpu.store(), {f}), ref, 1);
-    const double spread =
-        test::relative_difference(test::concatenated_fields(cpu_ulp.store(), {f}), ref, 1);
+    double spread = 0.0;
+    for (ParticleSimulation* u : cpu_ulps)
+      spread = std::max(
+          spread, test::relative_difference(test::concatenated_fields(u->store(), {f}), ref, 1));
     std::printf("  %-6s %.3g  %.3g\n", f.c_str(), d, spread);
     INFO(f << ": GPU - CPU " << d << ", CPU's own spread " << spread);
     CHECK(d <= factor * spread + 2.2e-16);
   }
+}
+void check_within_round_off(ParticleSimulation& gpu, ParticleSimulation& cpu,
+                            ParticleSimulation& cpu_ulp, const std::vector<std::string>& fields,
+                            double factor = 10.0) {
+  check_within_round_off(gpu, cpu, std::vector<ParticleSimulation*>{&cpu_ulp}, fields, factor);
 }
 
 /// The seed scene's first 1000 steps with `keys` on the device and on the CPU (and on the
@@ -166,18 +178,27 @@ TEST_CASE("gpu sph: stages 1 -> 2 -> 3 at L/200 to 0.7 ms on the device as on th
   // goes through 3 -> 2 as well, but there the predictor-corrector gains 0.23 of the energy's
   // scale: one ulp of the initial pressure moves its final p by 1.5 times its largest value on
   // the CPU itself, so it can only be compared to the bit, as that test does on the host.)
+  //
+  // The yardstick is the CPU one ulp up and one ulp down, the larger spread. The runs end in
+  // a few distinct outcomes, not in a continuum: measured on the development machine
+  // (2026-12-23, 301f9fb, the first scene by `bubbly run` with threads=1), the final energy
+  // one ulp up is 1.05e-7 of it away and one ulp down 7.6e-6; 4e068f6's CPU lands 1.53e-6
+  // away, and so does 301f9fb's GPU (NVIDIA H200), while 4e068f6's GPU lands 7.6e-6 away. One
+  // direction alone may measure a near outcome where the next build's GPU takes a far one.
   for (const auto& keys : std::vector<std::vector<std::string>>{
            {"dt_out=1e-6"},
            {"dt_out=1e-6", "bubble.ring_phase=0", "sph.time_integrator=\"verlet\""}}) {
-    auto ulp = keys;
-    ulp.push_back(one_ulp_up());
+    auto up = keys, down = keys;
+    up.push_back(one_ulp_up());
+    down.push_back(one_ulp_down());
     ParticleSimulation cpu(seed(2.5e-4, 7e-4, keys)), gpu(seed(2.5e-4, 7e-4, keys)),
-        cpu_ulp(seed(2.5e-4, 7e-4, ulp));
+        cpu_up(seed(2.5e-4, 7e-4, up)), cpu_down(seed(2.5e-4, 7e-4, down));
     gpu.use_device_layer(false);
-    test::SumsRecorder cpu_sums(cpu), gpu_sums(gpu), ulp_sums(cpu_ulp);
+    test::SumsRecorder cpu_sums(cpu), gpu_sums(gpu), up_sums(cpu_up), down_sums(cpu_down);
     cpu.run_quiet(-1, &cpu_sums);
     gpu.run_quiet(-1, &gpu_sums);
-    cpu_ulp.run_quiet(-1, &ulp_sums);
+    cpu_up.run_quiet(-1, &up_sums);
+    cpu_down.run_quiet(-1, &down_sums);
     INFO(keys.back());
     CHECK(gpu.scheduler().time() == cpu.scheduler().time());
     const auto& rows_cpu = cpu.events()->rows;
@@ -197,16 +218,18 @@ TEST_CASE("gpu sph: stages 1 -> 2 -> 3 at L/200 to 0.7 ms on the device as on th
       lone = lone || key(rows_cpu[k]).find(",2,3") != std::string::npos;
     }
     CHECK(lone);
-    check_within_round_off(gpu, cpu, cpu_ulp, {"p", "v", "R", "K"});
+    check_within_round_off(gpu, cpu, {&cpu_up, &cpu_down}, {"p", "v", "R", "K"});
     // The momentum and energy series, taken from the fields the device hands back at each
     // output time, against the CPU's own spread likewise.
     REQUIRE(gpu_sums.rows.size() == cpu_sums.rows.size());
     const std::size_t last = cpu_sums.rows.size() - 1;
     const double E = cpu_sums.energy(last), mom = cpu_sums.value(last, "momentum");
     const double dE = std::abs(gpu_sums.energy(last) - E),
-                 spread_E = std::abs(ulp_sums.energy(last) - E);
+                 spread_E = std::max(std::abs(up_sums.energy(last) - E),
+                                     std::abs(down_sums.energy(last) - E));
     const double dmom = std::abs(gpu_sums.value(last, "momentum") - mom),
-                 spread_mom = std::abs(ulp_sums.value(last, "momentum") - mom);
+                 spread_mom = std::max(std::abs(up_sums.value(last, "momentum") - mom),
+                                       std::abs(down_sums.value(last, "momentum") - mom));
     std::printf("  energy %.3g (CPU's spread %.3g), momentum %.3g (%.3g), relative\n",
                 dE / std::abs(E), spread_E / std::abs(E), dmom / std::abs(mom),
                 spread_mom / std::abs(mom));
