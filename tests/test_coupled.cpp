@@ -226,9 +226,9 @@ TEST_CASE("coupled energy budget never grows", "[coupled][energy]") {
 TEST_CASE("seed scene at low resolution against its stored answer", "[coupled][regression]") {
   // Stored once the physical checks above passed (tests/data/regression/README.md). The scene:
   // the seed layer at L/500 to 50 us (the release, the reflection at the wall, the first
-  // switches to stage 2). Tolerance: 1e-9 relative to each field's largest value, which no
-  // change of the physics or numerics passes, nor one in the last bit of the bubbles'
-  // right-hand sides (the adaptive steps and the liquid's stiffness take it up:
+  // switches to stage 2). Tolerance: 1e-9 relative to each field's largest value, meant to
+  // catch a change of the physics or numerics; even a change in the last bit of the bubbles'
+  // right-hand sides exceeds it (the adaptive steps and the liquid's stiffness take it up:
   // tests/data/regression/README.md measures how far).
   // An unexplained difference is a bug, not a reason to store a new answer.
   ParticleSimulation sim(test::scene_from(seed_scene(length / 500, 5e-5)));

@@ -64,7 +64,7 @@ std::string one_ulp_down(double p_initial = 1.519875e7) {
 }
 
 /// The yardstick for round-off: the CPU's own spread, its run against the same run with the
-/// initial pressure one ulp up. The device's exp, log and pow differ from glibc's by an ulp
+/// initial pressure one ulp away. The device's exp, log and pow differ from glibc's by an ulp
 /// or two at every evaluation, so the GPU cannot be expected closer to the CPU than a run
 /// disturbed once by an ulp is; it is required to be within `factor` times that (an ulp at
 /// every step against one at the start), per field, plus an ulp of the field's scale. Prints
