@@ -310,11 +310,12 @@ class EngineFor final : public ResidentLayer::Engine {
       doubles_[k].assign(n, 0.0);
       *doubles[k] = doubles_[k].data();
     }
-    int** ints[] = {&a.neighbours, &a.cell,    &a.by_cell,       &a.slot,
-                    &a.by_x,       &a.entered, &a.bubble_status, &a.outer};
+    int** ints[] = {&a.neighbours, &a.cell,          &a.by_cell, &a.slot, &a.by_x,
+                    &a.entered,    &a.bubble_status, &a.outer,   &a.work};
     ints_.resize(std::size(ints));
     for (std::size_t k = 0; k < std::size(ints); ++k) {
-      ints_[k].assign(n, 0);
+      const bool work = ints[k] == &a.work;
+      ints_[k].assign(n + (work ? static_cast<std::size_t>(gpu::layer_work_padding) : 0), 0);
       *ints[k] = ints_[k].data();
     }
     host_events_.resize(static_cast<std::size_t>(std::max<long>(4096, 4 * model_.n)));
@@ -345,6 +346,8 @@ class EngineFor final : public ResidentLayer::Engine {
     scalars_.ambient_work = r.ambient_work;
     scalars_.have_rates = r.have_rates ? 1 : 0;
     scalars_.bubble_failed = static_cast<int>(model_.n);
+    scalars_.n_work = gpu::layer_work_order(host_.stage, model_.n, host_.work);
+    scalars_.stage_change_step = -1;
     // A diagnostic (gpu/README.md): the device's cycles per barrier of a step.
     const char* timing = std::getenv("BUBBLY_GPU_PHASE_TIMES");
     scalars_.time_phases = timing && std::string(timing) == "1" ? 1 : 0;

@@ -207,6 +207,7 @@ struct BlockExec : DeviceCounters {
   __device__ void pass(long n, F&& f) {
     warp_strided(threadIdx.x, blockDim.x, n, f);
   }
+  __device__ static long first_item() { return threadIdx.x; }
   __device__ void flush(unsigned long long* totals) {
     add_counts(totals);
     __syncthreads();
@@ -241,6 +242,7 @@ struct MultiBlockExec : DeviceCounters {
   __device__ void pass(long n, F&& f) {
     warp_strided(first(), stride(), n, f);
   }
+  __device__ static long first_item() { return first(); }
   __device__ void flush(unsigned long long* totals) {
     add_counts(totals);
     self().sync();

@@ -111,6 +111,10 @@ struct LayerScalars {
   int failure_status;    ///< ode::Status of a bubble failure
   double failure_t, failure_value;
   int stopped_for_events;  ///< returned early: the event buffer needs draining
+  /// Slots of the work order in use (LayerArrays::work, layer_work_order), and the last step
+  /// at whose end a particle changed stage (-1: none since the start), after which the work
+  /// order is made again at the next step's head.
+  long n_work, stage_change_step;
   /// A diagnostic of the device executors (BUBBLY_GPU_PHASE_TIMES=1): when set, the lead
   /// thread adds the clock cycles from each barrier of a step to the next into
   /// phase_cycles[k], k the barrier's place in the step (the first, from the step's start).
@@ -138,11 +142,58 @@ struct LayerArrays {
   /// undoing that phase where a bubble of it fails (the CPU stops before its hydrodynamics).
   double *K_start, *p_start, *c_start, *p_gas_start;
   int *neighbours, *cell, *by_cell, *slot, *by_x, *entered, *outer;
+  /// The particle each slot of the per-particle phases takes, -1 for none: n +
+  /// layer_work_padding entries (layer_work_order).
+  int* work;
   double* bubble_t;    ///< time a failed bubble reached
   int* bubble_status;  ///< its ode::Status
   StageEvent* events;
   long event_capacity;
   LayerScalars* s;
+};
+
+/// Slots of the work order beyond a layer's n particles: where its stage-2 and stage-3
+/// particles begin at a warp's first lane.
+inline constexpr long layer_work_padding = 32;
+
+/// The order in which the phases that work on each particle alone (the bubbles, the predictor,
+/// the corrector, the closure) hand the particles to the executor's items: the stage-1
+/// particles in index order, then, from the next multiple of 32 slots, the others in index
+/// order, -1 in the slots between. A warp then holds bubble steps or the foam's and the lone
+/// particles' closures, not both: the foam's closure is an iteration, and a warp holding both
+/// kinds runs the two paths one after the other (docs/performance.md, "Measured again: the
+/// foam's closures moved, timed"). The identity where all particles are of one kind. Returns
+/// the slots used, at most n + layer_work_padding - 1. One thread's loop: made only when a
+/// stage changed.
+BUBBLY_HD inline long layer_work_order(const double* stage, long n, int* work) {
+  long bubbly = 0;
+  for (long i = 0; i < n; ++i) bubbly += stage[i] == stage_bubbly ? 1 : 0;
+  if (bubbly == 0 || bubbly == n) {
+    for (long i = 0; i < n; ++i) work[i] = static_cast<int>(i);
+    return n;
+  }
+  const long others = (bubbly + layer_work_padding - 1) / layer_work_padding * layer_work_padding;
+  long b = 0, o = others;
+  for (long i = 0; i < n; ++i) work[stage[i] == stage_bubbly ? b++ : o++] = static_cast<int>(i);
+  for (long k = bubbly; k < others; ++k) work[k] = -1;
+  return o;
+}
+
+/// A thread's view of the work order: its slots' particles from LayerArrays::work, but for its
+/// first slot's, which it keeps from the order's last making (layer_run_to): the phases then
+/// begin with the particle's own loads, not with a load of the order first.
+struct WorkOrder {
+  const int* work;
+  long n;      ///< slots in use
+  long first;  ///< this thread's first item in the executor's phases
+  long first_particle;
+  BUBBLY_HD long particle(long slot) const { return slot == first ? first_particle : work[slot]; }
+  /// What a thread whose first item is `thread_first` keeps of the order as it is now (at a
+  /// launch's start, and after each making of it).
+  BUBBLY_HD static WorkOrder of(const LayerArrays& A, long thread_first) {
+    const long n = A.s->n_work;
+    return {A.work, n, thread_first, thread_first < n ? A.work[thread_first] : -1};
+  }
 };
 
 /// The largest of init and f(i) over the items first, first + stride, ... below n (one
@@ -269,7 +320,8 @@ struct HostExec {
   void lower(int* slot, int v) {
     if (v < *slot) *slot = v;
   }
-  void begin_step() {}  // the device executors' phase timing
+  void begin_step() {}                    // the device executors' phase timing
+  static long first_item() { return 0; }  // the first of the items this thread takes
 };
 
 namespace detail {
@@ -367,6 +419,7 @@ BUBBLY_HD inline void layer_switch_stage(Exec& ex, const LayerModel<Kernel, Medi
                                          long step, int loop) {
   const double from = A.stage[i], K_before = A.K[i], p_before = A.p[i];
   A.stage[i] = to;
+  A.s->stage_change_step = step;  // every writer writes the same; read after the step's end
   if (to == stage_lone) {
     A.K3[i] = A.K[i];
     A.t3[i] = t;
@@ -740,7 +793,7 @@ BUBBLY_HD void layer_hydro_verlet(Exec& ex, const LayerModel<Kernel, Medium>& M,
 /// keeps the start values, the closure's are kept for this).
 template <class Exec, class Kernel, class Medium>
 BUBBLY_HD bool layer_predict(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
-                             double dt) {
+                             const WorkOrder& order, double dt) {
   const long n = M.n;
   if (!A.s->have_rates) {
     layer_sweep(ex, M, A, layer_cells(ex, M, A, layer_move(ex, M, A, [](long) {})));
@@ -748,7 +801,10 @@ BUBBLY_HD bool layer_predict(Exec& ex, const LayerModel<Kernel, Medium>& M, cons
   }
   const double half = 0.5 * dt;
   ex.lead([&] { A.s->order_kept = 1; });  // lowered in the sweep, read after its barrier
-  const MaxPair x_range = layer_move(ex, M, A, [&](long i) {
+  // In the work order, as the bubble step before it in the same phase (layer_run_to).
+  const MaxPair x_range = ex.max_pair(order.n, no_positions(), [&](long slot) {
+    const long i = order.particle(slot);
+    if (i < 0) return no_positions();
     midpoint_predict(A.x[i], A.v[i], A.x0[i], A.v0[i], A.acc[i], half);
     A.rho0[i] = A.rho[i];
     A.rho[i] += half * A.drho[i];
@@ -759,6 +815,7 @@ BUBBLY_HD bool layer_predict(Exec& ex, const LayerModel<Kernel, Medium>& M, cons
     A.p_start[i] = p;
     A.c_start[i] = c;
     A.p_gas_start[i] = p_gas;
+    return MaxPair{-A.x[i], A.x[i]};
   });
   if (layer_bubble_failure(ex, M, A)) {
     ex.for_each(n, [&](long i) {
@@ -804,16 +861,20 @@ BUBBLY_HD inline bool layer_correct(const LayerArrays& A, long i, double dt) {
 /// CPU, where it was not in stage 2 when the loop came to it.
 template <class Exec, class Kernel, class Medium>
 BUBBLY_HD double layer_finish_gas(Exec& ex, const LayerModel<Kernel, Medium>& M,
-                                  const LayerArrays& A, double t, long step) {
+                                  const LayerArrays& A, const WorkOrder& order, double t,
+                                  long step) {
   const long n = M.n;
   const double weight = rate_filter_weight(t - A.s->t_last, M.rate_window);
   // The last order by x is checked against the end positions in this pass (position i and
   // its successor), where the foam's pass would otherwise check it in a phase of its own.
   const bool by_x_checked = A.s->by_x_ready && !M.continuity_rate;
   const auto x_before = [&](int a, int b) { return A.x[a] < A.x[b]; };
-  const MaxPair first = ex.max_pair(n, {0.0, 0.0}, [&](long i) {
-    if (by_x_checked && i + 1 < n && x_before(A.by_x[i + 1], A.by_x[i]))
+  // The particles in the work order (layer_work_order); the order by x checked at positions.
+  const MaxPair first = ex.max_pair(order.n, {0.0, 0.0}, [&](long slot) {
+    if (by_x_checked && slot + 1 < n && x_before(A.by_x[slot + 1], A.by_x[slot]))
       ex.lower(&A.s->x_order_kept, 0);
+    const long i = order.particle(slot);
+    if (i < 0) return MaxPair{0.0, 0.0};
     if (A.entered[i] == 2) A.entered[i] = 1;  // came back at the last step: filter from now
     layer_closure(ex, M, A, i);
     if (leaves_bubbles(A.stage[i], A.K[i], M.K_switch))
@@ -908,6 +969,7 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
   // The bubbles' ring rate at the current state (the bound, GasPhaseOperator::stable_step,
   // docs/stability.md): its own phase at a call's first step, then from the last step's end.
   double ring_rate = -1.0;
+  WorkOrder order = WorkOrder::of(A, ex.first_item());
   while (true) {
     const double t = A.s->t;
     const long steps = A.s->steps;
@@ -917,6 +979,12 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
         static_cast<unsigned long long>(A.event_capacity)) {
       ex.lead([&] { A.s->stopped_for_events = 1; });
       break;
+    }
+    // A stage changed at the last step's end: the work order again. The condition holds for
+    // every thread alike: stage_change_step is written only at a step's end, after barriers.
+    if (A.s->stage_change_step == steps) {
+      ex.serial([&] { A.s->n_work = layer_work_order(A.stage, M.n, A.work); });
+      order = WorkOrder::of(A, ex.first_item());
     }
     ex.begin_step();
     double stable = sph_stable_step(M.cfl, M.pair.h, A.s->c_max, A.s->mu_max, M.pair.av);
@@ -953,7 +1021,9 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
       for (int half = 0; half < 2; ++half) {
         const bool bubbles = half == 0 ? in_predictor : M.strang;
         const double tb = half == 0 ? t : t + 0.5 * dt, dtb = half == 0 ? first_dt : 0.5 * dt;
-        ex.pass(M.n, [&](long i) {
+        ex.pass(order.n, [&](long slot) {
+          const long i = order.particle(slot);
+          if (i < 0) return;
           if (half == 1 && !layer_correct(A, i, dt)) bad = true;
           if (bubbles) layer_bubble<Method>(ex, M, A, i, tb, dtb);
         });
@@ -962,14 +1032,14 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
           stopped = true;
           break;
         }
-        if (!layer_predict(ex, M, A, dt)) {
+        if (!layer_predict(ex, M, A, order, dt)) {
           stopped = true;
           break;
         }
       }
       if (stopped) break;
       // This thread's particles were corrected in the pass: their flag, reduced.
-      const bool invalid = ex.any(M.n, [&](long) { return bad; });
+      const bool invalid = ex.any(order.n, [&](long) { return bad; });
       ex.lead([&] { A.s->invalid = invalid ? 1 : 0; });
       if (M.strang && layer_bubble_failure(ex, M, A)) break;
     }
@@ -979,7 +1049,7 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
       A.s->last_dt = dt;
       A.s->steps = steps + 1;
     });
-    ring_rate = layer_finish_gas(ex, M, A, t_new, steps + 1);
+    ring_rate = layer_finish_gas(ex, M, A, order, t_new, steps + 1);
     layer_check(ex, M, A);
     if (next.lands) break;
   }

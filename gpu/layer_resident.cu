@@ -37,7 +37,7 @@ void for_each_member(Fn&& fn) {
                  &L::c_start, &L::p_gas_start})
     fn(f);
   for (auto f : {&L::neighbours, &L::cell, &L::by_cell, &L::slot, &L::by_x, &L::entered,
-                 &L::bubble_status, &L::outer})
+                 &L::bubble_status, &L::outer, &L::work})
     fn(f);
   // clang-format on
 }
@@ -50,13 +50,17 @@ std::size_t aligned_bytes(std::size_t bytes) {
 }
 
 /// Calls fn(member, offset in the block, bytes) for every per-particle array of a layer of n
-/// entries, in the block's order: the one layout that allocation and copies share.
+/// entries (the work order's n + layer_work_padding), in the block's order: the one layout
+/// that allocation and copies share.
 template <class Fn>
 void for_each_block_member(std::size_t n, Fn&& fn) {
   std::size_t offset = 0;
   for_each_member([&](auto f) {
     using T = std::remove_pointer_t<std::remove_reference_t<decltype(LayerArrays{}.*f)>>;
-    const std::size_t bytes = n * sizeof(T);
+    std::size_t count = n;
+    if constexpr (std::is_same_v<T, int>)
+      if (f == &LayerArrays::work) count += static_cast<std::size_t>(layer_work_padding);
+    const std::size_t bytes = count * sizeof(T);
     fn(f, offset, bytes);
     offset += aligned_bytes(bytes);
   });
