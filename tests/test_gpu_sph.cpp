@@ -257,7 +257,11 @@ TEST_CASE("gpu sph: one block, a cluster and a grid take the same steps to the b
   // maximum (exact in any order), every order-dependent sum is taken by one thread, and the
   // stage changes are put in the CPU's order on the host. So the three layouts must agree
   // bit for bit, through the stages: L/200 to 0.7 ms with the default dopri5, 21 particles
-  // to foam and 4 alone (the stage test above), and the seed's first 1000 steps.
+  // to foam and 4 alone (the stage test above), and the seed's first 1000 steps. The kernels
+  // are the ones built without fused multiply-adds: with them, nvcc fuses the same source
+  // differently in each layout's kernel where their code around it differs (47d3886's
+  // kernels, NVIDIA H200: block and cluster 1e-13 apart after the seed's first 1000 steps),
+  // which says nothing of the executors.
   const auto counter = [](const ParticleSimulation& sim, const char* name) {
     for (const auto& [key, value] : sim.counters())
       if (key == name) return value;
@@ -270,7 +274,7 @@ TEST_CASE("gpu sph: one block, a cluster and a grid take the same steps to the b
       runs.push_back(std::make_unique<ParticleSimulation>(
           seed(spacing, t_end, {"dt_out=1e-6", fmt::format("cuda_layout=\"{}\"", layout)})));
       ParticleSimulation& sim = *runs.back();
-      sim.use_device_layer(true);
+      sim.use_device_layer(false);
       sim.run_quiet(steps);
       std::printf("L = %.3g m / %zu particles, %s: %ld steps, %g blocks of %g threads\n", 0.05,
                   sim.store().size(), layout, sim.scheduler().steps(), counter(sim, "gpu_blocks"),
