@@ -14,6 +14,7 @@
 
 #include "framework/errors.hpp"
 #include "framework/log.hpp"
+#include "gpu/layer_phases.hpp"
 #include "support.hpp"
 
 using namespace bubbly;
@@ -309,6 +310,45 @@ TEST_CASE("resident layer: the foam's closures wait on a few Newton steps, not a
   INFO("foam phases " << path.foam_phases << ", evaluations " << path.foam_evaluations);
   REQUIRE(path.foam_phases > 100);
   CHECK(path.foam_evaluations <= 8 * path.foam_phases);
+}
+
+TEST_CASE("resident layer: the work order puts the bubbles first and the rest at a warp's start",
+          "[resident]") {
+  // gpu::layer_work_order against orders written out by hand (gpu/README.md, "The work
+  // order"): the stage-1 particles in index order, then from the next multiple of 32 slots
+  // the others in index order, -1 between; the identity where all are of one kind.
+  const auto order = [](const std::vector<double>& stage) {
+    std::vector<int> work(stage.size() + gpu::layer_work_padding, -2);
+    const long used =
+        gpu::layer_work_order(stage.data(), static_cast<long>(stage.size()), work.data());
+    work.resize(static_cast<std::size_t>(used));
+    return work;
+  };
+  CHECK(order({1, 1, 1}) == std::vector<int>{0, 1, 2});
+  CHECK(order({2, 3, 2}) == std::vector<int>{0, 1, 2});
+  // 36 stage-1 particles after three in foam and one alone: slots 0..35, then 28 empty, then
+  // the four from slot 64.
+  std::vector<double> stage(40, 1.0);
+  stage[0] = stage[1] = stage[2] = 2.0;
+  stage[3] = 3.0;
+  std::vector<int> want;
+  for (int i = 4; i < 40; ++i) want.push_back(i);
+  want.resize(64, -1);
+  for (int i : {0, 1, 2, 3}) want.push_back(i);
+  CHECK(order(stage) == want);
+  // 32 stage-1 particles fill a warp: the foam particle begins the next with no gap.
+  std::vector<double> full(33, 1.0);
+  full[32] = 2.0;
+  std::vector<int> identity(33);
+  for (int i = 0; i < 33; ++i) identity[static_cast<std::size_t>(i)] = i;
+  CHECK(order(full) == identity);
+  // A foam particle in the middle: it moves to the end, the others close up.
+  std::vector<double> middle(5, 1.0);
+  middle[2] = 2.0;
+  std::vector<int> gap{0, 1, 3, 4};
+  gap.resize(32, -1);
+  gap.push_back(2);
+  CHECK(order(middle) == gap);
 }
 
 TEST_CASE("resident layer: what it does not carry is refused, naming the key", "[resident]") {
