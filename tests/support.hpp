@@ -4,7 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
+#include <functional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "framework/particle_simulation.hpp"
@@ -111,6 +114,31 @@ inline double fitted_order(const std::vector<double>& h, const std::vector<doubl
     sx += x, sy += y, sxx += x * x, sxy += x * y;
   }
   return (n * sxy - sx * sy) / (n * sxx - sx * sx);
+}
+
+/// Runs the jobs on threads of their own, `beside` on the calling thread meanwhile, and
+/// rethrows the first exception any of them threw once all have ended (an exception on a
+/// thread would otherwise end the test binary, not fail the test).
+inline void run_on_threads(const std::vector<std::function<void()>>& jobs,
+                           const std::function<void()>& beside = {}) {
+  std::vector<std::exception_ptr> errors(jobs.size() + 1);
+  std::vector<std::thread> threads;
+  for (std::size_t k = 0; k < jobs.size(); ++k)
+    threads.emplace_back([&, k] {
+      try {
+        jobs[k]();
+      } catch (...) {
+        errors[k] = std::current_exception();
+      }
+    });
+  try {
+    if (beside) beside();
+  } catch (...) {
+    errors.back() = std::current_exception();
+  }
+  for (auto& t : threads) t.join();
+  for (const auto& e : errors)
+    if (e) std::rethrow_exception(e);
 }
 
 }  // namespace bubbly::test

@@ -1,12 +1,19 @@
 // The coupled bubbly layer (the seed scene, model.md §5) against numbers from outside the code:
 // the equilibrium simple-wave velocity (recomputed here by quadrature of the Wood relation),
-// the wall's impulse (p1 - pa) t, and the front position of the acoustic head.
+// the wall's impulse (p1 - pa) t, and the front position of the acoustic head. Last, a property
+// of the framework rather than of the physics: runs on threads of one process take the bits
+// each takes alone.
+#include <fmt/format.h>
+
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <functional>
 #include <iostream>
+#include <memory>
 #include <sstream>
+#include <vector>
 
 #include "command.hpp"
 #include "physics/tait.hpp"
@@ -318,4 +325,37 @@ TEST_CASE("the jumps of K and p at the stage switches of the seed scene are boun
       "expected {:.1f} Pa\n",
       switches, worst_dK, p_foam);
   CHECK(switches > 0);
+}
+
+TEST_CASE("simulations on threads of one process each take the bits they take alone", "[coupled]") {
+  // The framework keeps no global state (design.md), so independent runs may share a process:
+  // tests/test_gpu_sph.cpp runs the CPU's perturbed runs of its yardstick so. L/200 to 0.7 ms,
+  // through foam and lone particles, with the initial pressure moved by 0 to 3 ulps.
+  const auto scene = [](int ulps) {
+    double p = 1.519875e7;
+    for (int k = 0; k < ulps; ++k) p = std::nextafter(p, 2.0 * p);
+    return test::scene_from(test::seed_layer(2.5e-4, 7e-4, "three_stage"),
+                            {"dt_out=1e-6", fmt::format("sph.p_initial={:.17g}", p)});
+  };
+  const auto fields = [](ParticleSimulation& sim) {
+    return test::concatenated_fields(sim.store(), {"x", "v", "rho", "p", "R", "Rdot", "K"});
+  };
+  std::vector<std::vector<double>> alone;
+  for (int ulps = 0; ulps < 4; ++ulps) {
+    ParticleSimulation sim(scene(ulps));
+    sim.run_quiet();
+    alone.push_back(fields(sim));
+  }
+  std::vector<std::unique_ptr<ParticleSimulation>> sims;
+  for (int ulps = 0; ulps < 4; ++ulps)
+    sims.push_back(std::make_unique<ParticleSimulation>(scene(ulps)));
+  std::vector<std::function<void()>> runs;
+  for (auto& sim : sims) runs.push_back([&sim] { sim->run_quiet(); });
+  test::run_on_threads(runs);
+  for (int ulps = 0; ulps < 4; ++ulps) {
+    INFO(ulps << " ulps up");
+    CHECK(fields(*sims[static_cast<std::size_t>(ulps)]) == alone[static_cast<std::size_t>(ulps)]);
+  }
+  // The four runs end apart (the yardstick's premise), so the comparison tells them apart.
+  CHECK(alone[0] != alone[1]);
 }

@@ -17,6 +17,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <functional>
 #include <memory>
 #include <string>
 #include <tuple>
@@ -196,8 +197,6 @@ TEST_CASE("gpu sph: stages 1 -> 2 -> 3 at L/200 to 0.7 ms on the device as on th
     ParticleSimulation cpu(seed(2.5e-4, 7e-4, keys)), gpu(seed(2.5e-4, 7e-4, keys));
     gpu.use_device_layer(false);
     test::SumsRecorder cpu_sums(cpu), gpu_sums(gpu);
-    cpu.run_quiet(-1, &cpu_sums);
-    gpu.run_quiet(-1, &gpu_sums);
     std::vector<std::unique_ptr<ParticleSimulation>> ulps;
     std::vector<ParticleSimulation*> ulp_runs;
     std::vector<std::unique_ptr<test::SumsRecorder>> ulp_sums;
@@ -206,9 +205,15 @@ TEST_CASE("gpu sph: stages 1 -> 2 -> 3 at L/200 to 0.7 ms on the device as on th
       away.push_back(ulps_away(k));
       ulps.push_back(std::make_unique<ParticleSimulation>(seed(2.5e-4, 7e-4, away)));
       ulp_sums.push_back(std::make_unique<test::SumsRecorder>(*ulps.back()));
-      ulps.back()->run_quiet(-1, ulp_sums.back().get());
       ulp_runs.push_back(ulps.back().get());
     }
+    // The CPU's nine runs on threads of their own while the device runs (each takes the bits
+    // it takes alone: tests/test_coupled.cpp), so that the yardstick costs the device's
+    // machine about one run's time, not nine.
+    std::vector<std::function<void()>> cpu_runs{[&] { cpu.run_quiet(-1, &cpu_sums); }};
+    for (std::size_t k = 0; k < ulps.size(); ++k)
+      cpu_runs.push_back([&, k] { ulps[k]->run_quiet(-1, ulp_sums[k].get()); });
+    test::run_on_threads(cpu_runs, [&] { gpu.run_quiet(-1, &gpu_sums); });
     INFO(keys.back());
     CHECK(gpu.scheduler().time() == cpu.scheduler().time());
     const auto& rows_cpu = cpu.events()->rows;
