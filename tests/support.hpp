@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <exception>
 #include <functional>
 #include <string>
@@ -114,6 +115,14 @@ inline double fitted_order(const std::vector<double>& h, const std::vector<doubl
     sx += x, sy += y, sxx += x * x, sxy += x * y;
   }
   return (n * sxy - sx * sy) / (n * sxx - sx * sx);
+}
+
+/// The scene key that moves the initial pressure p_initial by `ulps` ulps (up where positive):
+/// the disturbance by which the tests measure what round-off makes of a run.
+inline std::string ulps_away(int ulps, double p_initial) {
+  double p = p_initial;
+  for (int k = 0; k < std::abs(ulps); ++k) p = std::nextafter(p, ulps > 0 ? 2.0 * p_initial : 0.0);
+  return fmt::format("sph.p_initial={:.17g}", p);
 }
 
 /// Runs the jobs on threads of their own, `beside` on the calling thread meanwhile, and

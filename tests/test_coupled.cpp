@@ -3,8 +3,6 @@
 // the wall's impulse (p1 - pa) t, and the front position of the acoustic head. Last, a property
 // of the framework rather than of the physics: runs on threads of one process take the bits
 // each takes alone.
-#include <fmt/format.h>
-
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdlib>
@@ -332,10 +330,7 @@ TEST_CASE("simulations on threads of one process each take the bits they take al
   // tests/test_gpu_sph.cpp runs the CPU's perturbed runs of its yardstick so. L/200 to 0.7 ms,
   // through foam and lone particles, with the initial pressure moved by 0 to 3 ulps.
   const auto scene = [](int ulps) {
-    double p = 1.519875e7;
-    for (int k = 0; k < ulps; ++k) p = std::nextafter(p, 2.0 * p);
-    return test::scene_from(test::seed_layer(2.5e-4, 7e-4, "three_stage"),
-                            {"dt_out=1e-6", fmt::format("sph.p_initial={:.17g}", p)});
+    return test::scene_from(seed_scene(2.5e-4, 7e-4), {"dt_out=1e-6", test::ulps_away(ulps, p1)});
   };
   const auto fields = [](ParticleSimulation& sim) {
     return test::concatenated_fields(sim.store(), {"x", "v", "rho", "p", "R", "Rdot", "K"});

@@ -55,11 +55,9 @@ double difference(ParticleSimulation& gpu, ParticleSimulation& cpu,
   return worst;
 }
 
-/// The scene's initial pressure moved by `ulps` ulps (up where positive; the seed's unless given).
+/// The seed's initial pressure (or p_initial) moved by `ulps` ulps (test::ulps_away).
 std::string ulps_away(int ulps, double p_initial = 1.519875e7) {
-  double p = p_initial;
-  for (int k = 0; k < std::abs(ulps); ++k) p = std::nextafter(p, ulps > 0 ? 2.0 * p_initial : 0.0);
-  return fmt::format("sph.p_initial={:.17g}", p);
+  return test::ulps_away(ulps, p_initial);
 }
 /// The same, one ulp up.
 std::string one_ulp_up(double p_initial = 1.519875e7) { return ulps_away(1, p_initial); }
