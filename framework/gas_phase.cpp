@@ -569,10 +569,7 @@ void GasPhaseOperator::finish_step(double t) {
   }
 }
 
-void GasPhaseOperator::synchronise() {
-  closure_.evaluate(n_);
-  sph_.interpolate(K_, K_interp_);
-}
+void GasPhaseOperator::synchronise() { closure_.evaluate(n_); }
 
 // --- TwoPhaseClosure ---------------------------------------------------------------------------
 
@@ -623,6 +620,6 @@ void ConcentrationInterpolant::bind(ParticleStore& store) {
   K_interp_ = store.data("K_interp");
 }
 
-void ConcentrationInterpolant::synchronise() { sph_.interpolate(K_, K_interp_); }
+void ConcentrationInterpolant::after_synchronise() { sph_.interpolate(K_, K_interp_); }
 
 }  // namespace bubbly

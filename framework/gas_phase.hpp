@@ -163,6 +163,9 @@ class GasPhaseOperator final : public Operator {
   double stable_step() const override;
   void finish_step(double t) override;
   void synchronise() override;
+  /// K_interp, after the hydrodynamics' synchronise() has closed the foam again (and, with
+  /// summation density, summed rho): the interpolant of the K and rho that are written.
+  void after_synchronise() override { interpolate_concentration(); }
   const EventTable* events() const override { return &stages_; }
   void counters(Sums& out) const override;
   void save(CheckpointWriter& out) const override;
@@ -180,7 +183,7 @@ class GasPhaseOperator final : public Operator {
   /// statistics, reported as this operator's.
   void record_stage_change(const StageChange& change);
   void add_stats(const ode::Stats& s) { stats_ += s; }
-  /// K_interp from the fields as they are (synchronise() without the closure).
+  /// K_interp from the fields as they are.
   void interpolate_concentration() { sph_.interpolate(K_, K_interp_); }
   const GasPhaseSettings& settings() const { return s_; }
   /// Whether a particle entered stage 2 in the last step (its rate filter starts afresh).
@@ -241,7 +244,7 @@ class ConcentrationInterpolant final : public Operator {
   std::vector<FieldUse> fields() const override;
   void bind(ParticleStore& store) override;
   void advance(double, double) override {}
-  void synchronise() override;
+  void after_synchronise() override;
 
  private:
   SphOperator& sph_;

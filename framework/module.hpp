@@ -93,6 +93,9 @@ class Operator : public Module {
   virtual void finish_step(double /*t*/) {}
   /// Brings derived fields up to date with the state before they are read (output, sums).
   virtual void synchronise() {}
+  /// After every operator's synchronise(): fields derived from what other operators bring up
+  /// to date there (an interpolant over the end state's positions, densities and K).
+  virtual void after_synchronise() {}
 };
 
 }  // namespace bubbly

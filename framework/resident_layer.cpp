@@ -254,6 +254,7 @@ class EngineFor final : public ResidentLayer::Engine {
     if (!started_) {  // nothing has run here yet: the modules' own synchronise()
       gas_.synchronise();
       sph_.synchronise();
+      gas_.after_synchronise();
       return;
     }
     if (where_ == ResidentLayer::Where::host) {

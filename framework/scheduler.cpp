@@ -28,8 +28,10 @@ void Scheduler::step(double dt) {
 void Scheduler::synchronise() {
   if (stepper_)
     stepper_->synchronise();
-  else
+  else {
     for (auto* op : ops_) op->synchronise();
+    for (auto* op : ops_) op->after_synchronise();
+  }
 }
 
 double Scheduler::next_target() const {

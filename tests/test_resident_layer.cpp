@@ -22,8 +22,9 @@ using namespace bubbly;
 
 namespace {
 
-const std::vector<std::string> compared{"x", "v",     "rho",  "p",        "R",     "Rdot",
-                                        "K", "stage", "Kdot", "h_bubble", "p_gas", "c"};
+// K_interp too: both interpolate it from the end state, after every closure.
+const std::vector<std::string> compared{
+    "x", "v", "rho", "p", "R", "Rdot", "K", "K_interp", "stage", "Kdot", "h_bubble", "p_gas", "c"};
 
 struct Pair {
   ParticleSimulation cpu, emulated;
