@@ -361,14 +361,6 @@ struct CandidateWindow {
   int j[size];
   double x[size];
   BUBBLY_HD bool holds(long s) const { return s >= first && s < first + size; }
-  /// The particle at sorted position q, and its x given that particle j: from the window
-  /// where it holds q, else from the arrays.
-  BUBBLY_HD int particle(const LayerArrays& A, long q) const {
-    return holds(q) ? j[q - first] : A.by_cell[q];
-  }
-  BUBBLY_HD double position(const LayerArrays& A, long q, int at) const {
-    return holds(q) ? x[q - first] : A.x[at];
-  }
 };
 
 BUBBLY_HD inline CandidateWindow candidate_window(const LayerArrays& A, long n, long s) {
@@ -392,11 +384,12 @@ BUBBLY_HD inline CandidateWindow candidate_window(const LayerArrays& A, long n, 
 BUBBLY_HD inline void candidate_range(const LayerArrays& A, long n, long s, int c,
                                       const CellFrame& frame, const CandidateWindow& w, long& b,
                                       long& e) {
-  const auto cell = [&](long q) { return frame.cell(w.position(A, q, w.particle(A, q))); };
   b = s;
-  while (b > 0 && cell(b - 1) >= c - 1) --b;
+  while (b > 0 &&
+         frame.cell(w.holds(b - 1) ? w.x[b - 1 - w.first] : A.x[A.by_cell[b - 1]]) >= c - 1)
+    --b;
   e = s + 1;
-  while (e < n && cell(e) <= c + 1) ++e;
+  while (e < n && frame.cell(w.holds(e) ? w.x[e - w.first] : A.x[A.by_cell[e]]) <= c + 1) ++e;
 }
 
 /// Whether a precedes b in the order by (cell, index).
@@ -675,8 +668,9 @@ BUBBLY_HD void layer_sweep(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
     long b, e;
     detail::candidate_range(A, n, slot, ci, frame, w, b, e);
     for (long s = b; s < e; ++s) {
-      const int j = w.particle(A, s);
-      const double dx[1] = {xi - w.position(A, s, j)};
+      const bool held = w.holds(s);
+      const int j = held ? w.j[s - w.first] : A.by_cell[s];
+      const double dx[1] = {xi - (held ? w.x[s - w.first] : A.x[j])};
       const double r2 = dx[0] * dx[0];
       if (r2 >= rule.r2max || j == i) continue;
       ++count;
