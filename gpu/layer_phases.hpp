@@ -343,53 +343,16 @@ struct CellFrame {
   }
 };
 
-/// Sorted positions on each side of a particle's own whose particles and positions the sweep
-/// loads at once (CandidateWindow). The seed's spacing puts 2 or 3 particles in a cell one
-/// support (2.6 spacings) wide, so that its candidates, the cells around its own, lie within 5
-/// positions of it; denser places go on past the window, one position at a time.
-inline constexpr int candidate_reach = 5;
-
-/// The particles at sorted positions s - candidate_reach ... s + candidate_reach and their
-/// positions, j = -1 outside [0, n). Every address is known before any load returns, so that
-/// the loads overlap: the scan of the cells around s (candidate_range) otherwise waits for
-/// each position's particle and then its x before it knows whether to take the next, two
-/// loads from L2 in a row per candidate, which made the sweep one chain of about 16 of them
-/// before its first pair (docs/performance.md, "The candidates' window").
-struct CandidateWindow {
-  static constexpr int size = 2 * candidate_reach + 1;
-  long first;  // the sorted position of j[0]
-  int j[size];
-  double x[size];
-  BUBBLY_HD bool holds(long s) const { return s >= first && s < first + size; }
-};
-
-BUBBLY_HD inline CandidateWindow candidate_window(const LayerArrays& A, long n, long s) {
-  CandidateWindow w;
-  w.first = s - candidate_reach;
-  BUBBLY_UNROLLED
-  for (int k = 0; k < CandidateWindow::size; ++k) {
-    const long q = w.first + k;
-    w.j[k] = q >= 0 && q < n ? A.by_cell[q] : -1;
-  }
-  BUBBLY_UNROLLED
-  for (int k = 0; k < CandidateWindow::size; ++k) w.x[k] = w.j[k] >= 0 ? A.x[w.j[k]] : 0.0;
-  return w;
-}
-
 /// Sorted positions [b, e) of the candidates of particle i (at sorted position s, in cell c):
 /// the cells around its own, in the order of the sort by (cell, index), as the CPU's cell
-/// list gives them; frame.cell(x) is the cell of position x. The window's positions are
-/// taken from it (the same particles and positions as the arrays hold), those past it from
-/// the arrays.
-BUBBLY_HD inline void candidate_range(const LayerArrays& A, long n, long s, int c,
-                                      const CellFrame& frame, const CandidateWindow& w, long& b,
-                                      long& e) {
+/// list gives them; cell(j) is particle j's cell.
+template <class Cell>
+BUBBLY_HD void candidate_range(const LayerArrays& A, long n, long s, int c, Cell&& cell, long& b,
+                               long& e) {
   b = s;
-  while (b > 0 &&
-         frame.cell(w.holds(b - 1) ? w.x[b - 1 - w.first] : A.x[A.by_cell[b - 1]]) >= c - 1)
-    --b;
+  while (b > 0 && cell(A.by_cell[b - 1]) >= c - 1) --b;
   e = s + 1;
-  while (e < n && frame.cell(w.holds(e) ? w.x[e - w.first] : A.x[A.by_cell[e]]) <= c + 1) ++e;
+  while (e < n && cell(A.by_cell[e]) <= c + 1) ++e;
 }
 
 /// Whether a precedes b in the order by (cell, index).
@@ -658,19 +621,18 @@ BUBBLY_HD void layer_sweep(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
     int count = 0;
     const long slot = A.slot[i];
     const int ci = frame.cell(xi);
-    const detail::CandidateWindow w = detail::candidate_window(A, n, slot);
     if constexpr (CheckOrder) {
       A.cell[i] = ci;
-      const int k = detail::candidate_reach + 1;  // slot + 1
-      if (w.j[k] >= 0 && detail::cell_order_before(frame.cell(w.x[k]), w.j[k], ci, i))
-        ex.lower(&A.s->order_kept, 0);
+      if (slot + 1 < n) {
+        const int j = A.by_cell[slot + 1];
+        if (detail::cell_order_before(cell(j), j, ci, i)) ex.lower(&A.s->order_kept, 0);
+      }
     }
     long b, e;
-    detail::candidate_range(A, n, slot, ci, frame, w, b, e);
+    detail::candidate_range(A, n, slot, ci, cell, b, e);
     for (long s = b; s < e; ++s) {
-      const bool held = w.holds(s);
-      const int j = held ? w.j[s - w.first] : A.by_cell[s];
-      const double dx[1] = {xi - (held ? w.x[s - w.first] : A.x[j])};
+      const int j = A.by_cell[s];
+      const double dx[1] = {xi - A.x[j]};
       const double r2 = dx[0] * dx[0];
       if (r2 >= rule.r2max || j == i) continue;
       ++count;

@@ -6,7 +6,6 @@
 // evaluate the same expressions in the same order, so they must agree to the last bit; any
 // difference is a phase taken out of order or a term left out. What remains untested here is
 // the CUDA mechanics (barriers, memory), which tests/test_gpu_sph.cpp checks on a device.
-#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cstdio>
 #include <memory>
@@ -351,60 +350,6 @@ TEST_CASE("resident layer: the work order puts the bubbles first and the rest at
   gap.resize(32, -1);
   gap.push_back(2);
   CHECK(order(middle) == gap);
-}
-
-TEST_CASE("resident layer: the candidates' window finds the range a scan of the cells finds",
-          "[resident]") {
-  // gpu::detail::candidate_range, which takes the positions within candidate_reach of a
-  // particle's own from a window loaded at once, against the definition: the sorted positions
-  // whose particles' cells lie within one of the particle's own cell (a contiguous range, the
-  // order being by cell). The layout has the seed's spacing, a cell packed with more particles
-  // than the window holds (the range then goes on past it), empty cells, and both ends.
-  std::vector<double> x;
-  const double dx = 1.0, width = 2.6;  // the seed's support in spacings
-  for (int k = 0; k < 20; ++k) x.push_back(k * dx);
-  for (int k = 0; k < 14; ++k) x.push_back(20.5 + 0.1 * k);  // 14 in one cell
-  for (int k = 0; k < 6; ++k) x.push_back(30.0 + 4.0 * k);   // a cell or more apart
-  for (int k = 0; k < 9; ++k) x.push_back(60.0 + 0.3 * k);
-  const long n = static_cast<long>(x.size());
-  // Stored out of index order, as a layer's particles are once they move.
-  REQUIRE(n % 11 != 0);
-  std::vector<double> xs(x.size());
-  std::vector<int> by_cell(x.size());
-  for (long q = 0; q < n; ++q) {
-    const long i = (q * 11) % n;  // a permutation: 11 is prime and does not divide n
-    xs[static_cast<std::size_t>(i)] = x[static_cast<std::size_t>(q)];
-    by_cell[static_cast<std::size_t>(q)] = static_cast<int>(i);
-  }
-  const gpu::detail::CellFrame frame{0.0, 1.0 / width, x.back(),
-                                     static_cast<long>(x.back() / width) + 1};
-  gpu::LayerArrays A{};
-  A.x = xs.data();
-  A.by_cell = by_cell.data();
-  const auto cell = [&](long q) { return frame.cell(xs[static_cast<std::size_t>(by_cell[q])]); };
-  long past_window = 0;
-  for (long s = 0; s < n; ++s) {
-    const int c = cell(s);
-    long want_b = s, want_e = s + 1;
-    for (long q = 0; q < n; ++q)
-      if (cell(q) >= c - 1 && cell(q) <= c + 1) {
-        want_b = std::min(want_b, q);
-        want_e = std::max(want_e, q + 1);
-      }
-    const gpu::detail::CandidateWindow w = gpu::detail::candidate_window(A, n, s);
-    long b = -1, e = -1;
-    gpu::detail::candidate_range(A, n, s, c, frame, w, b, e);
-    CHECK(b == want_b);
-    CHECK(e == want_e);
-    if (!w.holds(b) || !w.holds(e - 1)) ++past_window;
-    for (int k = 0; k < gpu::detail::CandidateWindow::size; ++k) {
-      const long q = w.first + k;
-      const bool inside = q >= 0 && q < n;
-      CHECK(w.j[k] == (inside ? by_cell[static_cast<std::size_t>(q)] : -1));
-      if (inside) CHECK(w.x[k] == xs[static_cast<std::size_t>(by_cell[q])]);
-    }
-  }
-  CHECK(past_window > 0);  // the packed cell's ranges reach past the window
 }
 
 TEST_CASE("resident layer: what it does not carry is refused, naming the key", "[resident]") {
