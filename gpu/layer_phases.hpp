@@ -409,7 +409,10 @@ template <class Kernel, class Medium>
 BUBBLY_HD inline double layer_ring_rate(const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
                                         long i) {
   if (!(M.ring_phase > 0.0) || A.stage[i] != stage_bubbly) return 0.0;
-  return bubble_ring_rate(M.law.medium.at_density(A.rho[i]), A.R[i], A.Rdot[i]);
+  // The gas pressure at R is the closure's (layer_bubble says why it is current): the
+  // Jacobian takes it from the reference, where the series is 1 to the bit, not by a power.
+  const double R = A.R[i];
+  return bubble_ring_rate(M.law.medium.at_density(A.rho[i]).about(R, A.p_gas[i]), R, A.Rdot[i]);
 }
 
 /// A stage change of particle i at time t (GasPhaseOperator::switch_stage), recorded.
@@ -440,9 +443,15 @@ BUBBLY_HD void layer_bubble(Exec& ex, const LayerModel<Kernel, Medium>& M, const
                             long i, double t, double dt) {
   static_assert(Medium::size == 2, "the layer carries (R, R') per particle");
   if (A.stage[i] == stage_bubbly) {
-    // Its gas pressure taken about the step's first radius, as the CPU's batch takes it.
-    const Medium sys = M.law.medium.at_density(A.rho[i]).about(A.R[i]);
-    double y[Medium::size] = {A.R[i], A.Rdot[i]};
+    // Its gas pressure taken about the step's first radius, as the CPU's batch takes it, with
+    // the closure's p_g there rather than a power of its own: every bubble step starts from
+    // the radius of the particle's last closure (the end of the last step's, or the one after
+    // the first half-step, in every splitting and integrator; a run's first from the host's
+    // fields, the CPU's closure), whose p_g is the power about() would take, to the bit.
+    // tests/test_resident_layer.cpp holds the layer to the CPU's bits.
+    const double R = A.R[i];
+    const Medium sys = M.law.medium.at_density(A.rho[i]).about(R, A.p_gas[i]);
+    double y[Medium::size] = {R, A.Rdot[i]};
     double h = A.h_bubble[i];
     ode::Stats st;
     const ode::Outcome o = Method::integrate(sys, t, t + dt, y, h, M.tol, M.ctl, st);

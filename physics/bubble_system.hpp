@@ -121,6 +121,7 @@ struct BubbleSystem {
   /// system, since the laws' gas pressure depends on their gas content too and is taken by the
   /// power (gas_pressure below).
   BUBBLY_HD BubbleSystem about(double) const { return *this; }
+  BUBBLY_HD BubbleSystem about(double, double) const { return *this; }
 
   /// The state at t = 0: R0 at rest (or R'0), the laws' initial states.
   void initial_state(double R0, double Rdot0, double* y) const {

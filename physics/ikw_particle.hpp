@@ -136,11 +136,18 @@ struct IkwParticleSystem {
   /// from R builds its system so. One power here; the right-hand sides near R pay none. A
   /// radius that is not positive and finite leaves the system as it is.
   BUBBLY_HD IkwParticleSystem about(double R) const {
+    return R > 0.0 && R < INFINITY ? about(R, power_gas_pressure(R)) : *this;
+  }
+  /// The same about R where p_g(R) is known already: p_g_at_R must be power_gas_pressure(R),
+  /// as the closure stores it (gas_pressure() of a system with no reference), so that the
+  /// system is about()'s to the bit without its power. A layer keeps p_g at each particle's
+  /// radius from its last closure, and a bubble step starts from that radius.
+  BUBBLY_HD IkwParticleSystem about(double R, double p_g_at_R) const {
     IkwParticleSystem s = *this;
     if (R > 0.0 && R < INFINITY) {
       s.gas_ref_R = R;
       s.gas_ref_inv_R = 1.0 / R;
-      s.gas_ref_p = power_gas_pressure(R);
+      s.gas_ref_p = p_g_at_R;
       s.gas_ref_reach = gas_series_reach;
     }
     return s;
