@@ -6,6 +6,7 @@
 // evaluate the same expressions in the same order, so they must agree to the last bit; any
 // difference is a phase taken out of order or a term left out. What remains untested here is
 // the CUDA mechanics (barriers, memory), which tests/test_gpu_sph.cpp checks on a device.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cstdio>
 #include <memory>
@@ -311,6 +312,53 @@ TEST_CASE("resident layer: the foam's closures wait on a few Newton steps, not a
   INFO("foam phases " << path.foam_phases << ", evaluations " << path.foam_evaluations);
   REQUIRE(path.foam_phases > 100);
   CHECK(path.foam_evaluations <= 8 * path.foam_phases);
+}
+
+TEST_CASE("resident layer: the sweep's candidates are the range a scan of the cells finds",
+          "[resident]") {
+  // gpu::detail::candidate_range, which walks the order by (cell, index) out from a particle's
+  // own place, against the definition: the sorted positions whose particles' cells lie within
+  // one of the particle's own cell (a contiguous range, the order being by cell). The layout
+  // has the seed's spacing, a cell packed with 14 particles, cells left empty, and both ends.
+  std::vector<double> x;
+  const double dx = 1.0, width = 2.6;  // the seed's support in spacings
+  for (int k = 0; k < 20; ++k) x.push_back(k * dx);
+  for (int k = 0; k < 14; ++k) x.push_back(20.5 + 0.1 * k);  // 14 in one cell
+  for (int k = 0; k < 6; ++k) x.push_back(30.0 + 4.0 * k);   // a cell or more apart
+  for (int k = 0; k < 9; ++k) x.push_back(60.0 + 0.3 * k);
+  const long n = static_cast<long>(x.size());
+  // Stored out of index order, as a layer's particles are once they move.
+  REQUIRE(n % 11 != 0);
+  std::vector<double> xs(x.size());
+  std::vector<int> by_cell(x.size());
+  for (long q = 0; q < n; ++q) {
+    const long i = (q * 11) % n;  // a permutation: 11 is prime and does not divide n
+    xs[static_cast<std::size_t>(i)] = x[static_cast<std::size_t>(q)];
+    by_cell[static_cast<std::size_t>(q)] = static_cast<int>(i);
+  }
+  const gpu::detail::CellFrame frame{0.0, 1.0 / width, x.back(),
+                                     static_cast<long>(x.back() / width) + 1};
+  gpu::LayerArrays A{};
+  A.x = xs.data();
+  A.by_cell = by_cell.data();
+  const auto cell_of_particle = [&](int j) { return frame.cell(xs[static_cast<std::size_t>(j)]); };
+  const auto cell = [&](long q) { return cell_of_particle(by_cell[static_cast<std::size_t>(q)]); };
+  long widest = 0;
+  for (long s = 0; s < n; ++s) {
+    const int c = cell(s);
+    long want_b = s, want_e = s + 1;
+    for (long q = 0; q < n; ++q)
+      if (cell(q) >= c - 1 && cell(q) <= c + 1) {
+        want_b = std::min(want_b, q);
+        want_e = std::max(want_e, q + 1);
+      }
+    long b = -1, e = -1;
+    gpu::detail::candidate_range(A, n, s, c, cell_of_particle, b, e);
+    CHECK(b == want_b);
+    CHECK(e == want_e);
+    widest = std::max(widest, e - b);
+  }
+  CHECK(widest > 14);  // the packed cell's ranges hold it whole
 }
 
 TEST_CASE("resident layer: the work order puts the bubbles first and the rest at a warp's start",
