@@ -60,6 +60,7 @@ struct ResidentLayer::Engine {
   /// Tests: entries k and k + 1 of the emulation's order by (cell, index) swapped.
   virtual void break_cell_order(long k) = 0;
   double seconds = 0.0;
+  unsigned long long launches = 0;       ///< the device's run_to launches (not the emulation's)
   unsigned long long host_barriers = 0;  ///< the emulation's (gpu::HostExec::barriers)
   /// The emulation's bubble critical path (gpu::HostExec::critical_rhs, bubble_phases).
   unsigned long long host_critical_rhs = 0, host_bubble_phases = 0;
@@ -160,6 +161,7 @@ class EngineFor final : public ResidentLayer::Engine {
         device_->upload_scalars(0, scalars_);
         device_->run_to(method_, target, t_stop, max_steps, rule);
         seconds += device_->last_run_seconds();
+        ++launches;
         device_->download(0, host_, false, events_);
 #endif
       }
@@ -189,6 +191,10 @@ class EngineFor final : public ResidentLayer::Engine {
     if (!device_ || device_->launch_blocks() == 0) return;
     out.emplace_back("gpu_blocks", static_cast<double>(device_->launch_blocks()));
     out.emplace_back("gpu_threads_per_block", static_cast<double>(device_->launch_threads()));
+    // The kernels' own time (from an event before each launch to one after it) and their
+    // number: the run's wall time less this is the host's share (output, launches, start).
+    out.emplace_back("gpu_kernel_seconds", seconds);
+    out.emplace_back("gpu_launches", static_cast<double>(launches));
     // Per step of this process's launches (a restart's earlier steps are not counted); the
     // cycles are the scalars' as the last download brought them back.
     const long steps = scalars_.steps - first_timed_step_;

@@ -287,6 +287,11 @@ TEST_CASE("gpu sph: one block, a cluster and a grid take the same steps to the b
     CHECK(counter(block, "gpu_blocks") == 1.0);
     CHECK(counter(cluster, "gpu_blocks") >= 2.0);
     CHECK(counter(grid, "gpu_blocks") >= 1.0);
+    for (ParticleSimulation* sim : {&block, &cluster, &grid}) {
+      // One launch at least per output interval reached (dt_out = 1 us), each timed.
+      CHECK(counter(*sim, "gpu_launches") >= std::floor(sim->scheduler().time() / 1e-6));
+      CHECK(counter(*sim, "gpu_kernel_seconds") > 0.0);
+    }
     for (ParticleSimulation* other : {&cluster, &grid}) {
       CHECK(other->scheduler().steps() == block.scheduler().steps());
       CHECK(other->scheduler().time() == block.scheduler().time());
