@@ -442,17 +442,21 @@ template <class Method, class Exec, class Kernel, class Medium>
 BUBBLY_HD void layer_bubble(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
                             long i, double t, double dt) {
   static_assert(Medium::size == 2, "the layer carries (R, R') per particle");
-  if (A.stage[i] == stage_bubbly) {
+  // Every load the step needs, issued together before the stage decides whether it is taken
+  // (each particle has all of them): one wait for memory instead of four in a row, which the
+  // compiler left behind the stage's test and the density's divisions.
+  const double stage = A.stage[i], rho = A.rho[i], R = A.R[i], p_gas = A.p_gas[i];
+  const double Rdot = A.Rdot[i], h_start = A.h_bubble[i];
+  if (stage == stage_bubbly) {
     // Its gas pressure taken about the step's first radius, as the CPU's batch takes it, with
     // the closure's p_g there rather than a power of its own: every bubble step starts from
     // the radius of the particle's last closure (the end of the last step's, or the one after
     // the first half-step, in every splitting and integrator; a run's first from the host's
     // fields, the CPU's closure), whose p_g is the power about() would take, to the bit.
     // tests/test_resident_layer.cpp holds the layer to the CPU's bits.
-    const double R = A.R[i];
-    const Medium sys = M.law.medium.at_density(A.rho[i]).about(R, A.p_gas[i]);
-    double y[Medium::size] = {R, A.Rdot[i]};
-    double h = A.h_bubble[i];
+    const Medium sys = M.law.medium.at_density(rho).about(R, p_gas);
+    double y[Medium::size] = {R, Rdot};
+    double h = h_start;
     ode::Stats st;
     const ode::Outcome o = Method::integrate(sys, t, t + dt, y, h, M.tol, M.ctl, st);
     A.R[i] = y[0];
@@ -469,7 +473,7 @@ BUBBLY_HD void layer_bubble(Exec& ex, const LayerModel<Kernel, Medium>& M, const
       A.bubble_status[i] = static_cast<int>(o.status);
       ex.lower(&A.s->bubble_failed, static_cast<int>(i));
     }
-  } else if (A.stage[i] == stage_lone) {
+  } else if (stage == stage_lone) {
     // Stage 3: K by its law, exactly (not integrated), from the moment the stage began.
     A.K[i] = stage3_concentration(M.hyperbolic, A.K3[i], A.Kdot[i], t + dt - A.t3[i], M.k_cap);
   }
