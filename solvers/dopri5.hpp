@@ -25,14 +25,53 @@ namespace detail {
    {35.0 / 384, 0, 500.0 / 1113, 125.0 / 192, -2187.0 / 6784, 11.0 / 84}}
 #define BUBBLY_DOPRI5_STAGE_NODES {1.0 / 5, 3.0 / 10, 4.0 / 5, 8.0 / 9, 1.0, 1.0}
 // clang-format on
+// The same weights by the stage that brings each k: after stage s (which evaluates k_{s+2}),
+// row s + 1 + m gains a[s + 1 + m][s + 1] k_{s+2}, m = 0 ... 4; zero past the last row. The
+// error's weights likewise, by stage (k2 has none). For the running sums of Dopri5Stepper.
+// clang-format off
+#define BUBBLY_DOPRI5_UPDATE_WEIGHTS                                                      \
+  {{9.0 / 40, -56.0 / 15, -25360.0 / 2187, -355.0 / 33, 0},                               \
+   {32.0 / 9, 64448.0 / 6561, 46732.0 / 5247, 500.0 / 1113, 0},                           \
+   {-212.0 / 729, 49.0 / 176, 125.0 / 192, 0, 0},                                         \
+   {-5103.0 / 18656, -2187.0 / 6784, 0, 0, 0},                                            \
+   {11.0 / 84, 0, 0, 0, 0},                                                               \
+   {0, 0, 0, 0, 0}}
+#define BUBBLY_DOPRI5_ERROR_WEIGHTS                                                       \
+  {0, -71.0 / 16695, 71.0 / 1920, -17253.0 / 339200, 22.0 / 525, -1.0 / 40}
+// clang-format on
 inline constexpr double dopri5_stage_weights[6][6] = BUBBLY_DOPRI5_STAGE_WEIGHTS;
 inline constexpr double dopri5_stage_nodes[6] = BUBBLY_DOPRI5_STAGE_NODES;
+inline constexpr double dopri5_update_weights[6][5] = BUBBLY_DOPRI5_UPDATE_WEIGHTS;
+inline constexpr double dopri5_error_weights[6] = BUBBLY_DOPRI5_ERROR_WEIGHTS;
 #if defined(__CUDACC__)
 static __constant__ double dopri5_stage_weights_device[6][6] = BUBBLY_DOPRI5_STAGE_WEIGHTS;
 static __constant__ double dopri5_stage_nodes_device[6] = BUBBLY_DOPRI5_STAGE_NODES;
+static __constant__ double dopri5_update_weights_device[6][5] = BUBBLY_DOPRI5_UPDATE_WEIGHTS;
+static __constant__ double dopri5_error_weights_device[6] = BUBBLY_DOPRI5_ERROR_WEIGHTS;
 #endif
 
-template <int N>
+/// The update table is the stage table read by column: checked where the compiler can.
+constexpr bool dopri5_update_weights_match() {
+  for (int s = 0; s < 6; ++s)
+    for (int m = 0; m < 5; ++m) {
+      const int row = s + 1 + m;
+      const double expected = row <= 5 ? dopri5_stage_weights[row][s + 1] : 0.0;
+      if (dopri5_update_weights[s][m] != expected) return false;
+    }
+  return true;
+}
+static_assert(dopri5_update_weights_match(), "the update weights are the stage weights' columns");
+
+/// How the device's rolled stage loop forms each stage's state by default (Dopri5Stepper's
+/// RunningSums): from sums kept running as each k arrives, on the device; from the k's kept,
+/// on the host (whose loop unrolls and folds the weights).
+#if defined(__CUDA_ARCH__)
+inline constexpr bool dopri5_running_sums = true;
+#else
+inline constexpr bool dopri5_running_sums = false;
+#endif
+
+template <int N, bool RunningSums = dopri5_running_sums>
 struct Dopri5Stepper {
   static constexpr int local_order = 5;
   static constexpr double e1 = 71.0 / 57600, e3 = -71.0 / 16695, e4 = 71.0 / 1920,
@@ -51,6 +90,20 @@ struct Dopri5Stepper {
     return dopri5_stage_nodes_device[s];
 #else
     return dopri5_stage_nodes[s];
+#endif
+  }
+  BUBBLY_HD static double update_weight(int s, int m) {
+#if defined(__CUDA_ARCH__)
+    return dopri5_update_weights_device[s][m];
+#else
+    return dopri5_update_weights[s][m];
+#endif
+  }
+  BUBBLY_HD static double error_weight(int s) {
+#if defined(__CUDA_ARCH__)
+    return dopri5_error_weights_device[s];
+#else
+    return dopri5_error_weights[s];
 #endif
   }
   // PI controller of DOPRI5: h_new = h / fac, fac = err^(0.2 - 0.75 beta) / err_old^beta / safe.
@@ -84,6 +137,54 @@ struct Dopri5Stepper {
   template <class S>
   BUBBLY_HD Attempt attempt(const S& sys, double t, const double* y, double h, double* ynew,
                             const Tolerances<N>& tol, Stats& st) {
+    if constexpr (RunningSums)
+      return attempt_running(sys, t, y, h, ynew, tol, st);
+    else
+      return attempt_kept(sys, t, y, h, ynew, tol, st);
+  }
+
+  /// The stage loop with each stage's sum kept running as the k's arrive: q[m] is the sum of
+  /// stage s + m's state so far, and a new k adds its term to every later row and shifts them
+  /// down, so that stage s + 1 finds its sum complete in q[0]. Each row gets the same terms in
+  /// the same order as attempt_kept's sum, and the error the same as its expression (left to
+  /// right): the same bits, without the k's kept for the sums or picked by the rolled s. The
+  /// path from one stage's right-hand side to the next stage's state is then one fused
+  /// multiply-add and the state's, where the kept form sums up to six terms in a row.
+  template <class S>
+  BUBBLY_HD Attempt attempt_running(const S& sys, double t, const double* y, double h, double* ynew,
+                                    const Tolerances<N>& tol, Stats& st) {
+    double q[6][N], e[N];
+    BUBBLY_UNROLLED
+    for (int m = 0; m < 6; ++m)
+      for (int i = 0; i < N; ++i) q[m][i] = stage_weight(m, 0) * k1[i];
+    for (int i = 0; i < N; ++i) e[i] = e1 * k1[i];
+    BUBBLY_ROLLED_ON_DEVICE
+    for (int s = 0; s < 6; ++s) {
+      // Stage 2's state as y + (h a21) k1, as attempt_kept takes it.
+      for (int i = 0; i < N; ++i)
+        ynew[i] = s == 0 ? y[i] + h * stage_weight(0, 0) * k1[i] : y[i] + h * q[0][i];
+      double f[N];
+      const Status s_status = stage(sys, t + stage_node(s) * h, ynew, f, st);
+      if (s_status != Status::ok) return {s_status, 0.0};
+      for (int i = 0; i < N; ++i) {
+        k7[i] = f[i];
+        if (s > 0) e[i] += error_weight(s) * f[i];
+      }
+      BUBBLY_UNROLLED
+      for (int m = 0; m < 5; ++m)
+        for (int i = 0; i < N; ++i) q[m][i] = q[m + 1][i] + update_weight(s, m) * f[i];
+    }
+    if (!estimate_error) return {Status::ok, 0.0};
+    for (int i = 0; i < N; ++i) e[i] = h * e[i];
+    const double err = error_norm<N>(e, y, ynew, tol);
+    if (!std::isfinite(err)) return {Status::not_finite, err};
+    return {Status::ok, err};
+  }
+
+  /// The stage loop with the k's kept and each stage's sum taken from them.
+  template <class S>
+  BUBBLY_HD Attempt attempt_kept(const S& sys, double t, const double* y, double h, double* ynew,
+                                 const Tolerances<N>& tol, Stats& st) {
     // k[j] is k_{j+2}. Stage s (0 ... 5) evaluates k_{s+2} at y + h * sum_{j<=s} a[s][j] k_{j+1};
     // the last stage's state is the 5th-order solution. The device keeps the stage loop rolled:
     // one copy of the right-hand side in the kernel instead of six, so that a small scene's
