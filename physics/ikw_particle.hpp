@@ -157,14 +157,18 @@ struct IkwParticleSystem {
   /// by the series where it holds (within gas_ref_reach), else by the power.
   BUBBLY_HD double folded_gas_pressure(double R) const {
     const double u = (R - gas_ref_R) * gas_ref_inv_R;
-    if (!(std::fabs(u) <= gas_ref_reach)) return power_gas_pressure(R);
     // Estrin's scheme: four products deep where Horner's rule is eight (the stage waits for it).
+    // The series is taken before its reach is tested, and the power only where it fails: the
+    // series' loads and products then share one stretch of code with the liquid's pressure,
+    // which the device's in-order issue runs together, instead of waiting behind the test.
     static_assert(gas_series_terms == 8, "the scheme below sums eight terms");
     const double* c = gas_series;
     const double u2 = u * u, u4 = u2 * u2;
     const double sum = (c[0] + c[1] * u + (c[2] + c[3] * u) * u2) +
                        (c[4] + c[5] * u + (c[6] + c[7] * u) * u2) * u4;
-    return gas_ref_p * (1.0 + u * sum);
+    const double series = gas_ref_p * (1.0 + u * sum);
+    if (!(std::fabs(u) <= gas_ref_reach)) return power_gas_pressure(R);
+    return series;
   }
   /// p_g by the power. exp(log) rather than pow: 8% less time per step in bench ode, 1e-15
   /// relative difference; on the GPU pow is a call of its own (the accurate pow).
