@@ -13,6 +13,8 @@
 
 #include <catch2/catch.hpp>
 #include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -143,6 +145,11 @@ TEST_CASE("a restarted cuda run equals the uninterrupted one, byte for byte", "[
   // checkpoint written at an output time holds the layer's whole state (the fields, the last
   // sweep's rates, the gas phase's step state, the accumulators and counters) and that a
   // restart starts the layer from it. The device's own runs: tests/test_gpu_sph.cpp.
+#if !defined(BUBBLY_HAVE_CUDA)
+  // A build without the CUDA backend refuses backend = "cuda" (a scene error), emulated or not.
+  std::printf("no CUDA backend in this build: the cuda restart is not tested\n");
+  std::exit(77);
+#endif
   REQUIRE(setenv("BUBBLY_TEST_EMULATE_DEVICE", "1", 1) == 0);
   const std::string sets = sph_sets + " --set backend=cuda";
   const fs::path ref = fresh_dir("cuda-ref");
