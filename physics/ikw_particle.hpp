@@ -223,7 +223,9 @@ struct IkwParticleSystem {
   }
 
   BUBBLY_HD bool admissible(const double* y) const {
-    return y[0] > 0.0 && std::isfinite(y[0]) && std::isfinite(y[1]) && concentration(y[0]) < 1.0;
+    // Every test taken (`&`): a stage's one branch waits for them together (solvers/dopri5.hpp).
+    return (y[0] > 0.0) & static_cast<bool>(std::isfinite(y[0])) &
+           static_cast<bool>(std::isfinite(y[1])) & (concentration(y[0]) < 1.0);
   }
 };
 

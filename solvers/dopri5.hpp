@@ -124,11 +124,14 @@ struct Dopri5Stepper {
   template <class S>
   BUBBLY_HD void start(const S&, double, const double*, Stats&) {}
 
-  /// f at a stage state, unless the state is unusable.
+  /// f at a stage state, unless the state is unusable. Both tests are taken before the one
+  /// branch on them (`&`, not `&&`): on the device each branch of a stage is issued in turn on
+  /// the path from one right-hand side to the next, and the tests cost a few selects.
   template <class S>
   BUBBLY_HD static Status stage(const S& sys, double t, const double* yt, double* f, Stats& st) {
-    if (!all_finite<N>(yt)) return Status::not_finite;
-    if (!sys.admissible(yt)) return Status::not_admissible;
+    const bool finite = all_finite<N>(yt);
+    const bool usable = finite & sys.admissible(yt);
+    if (!usable) return finite ? Status::not_admissible : Status::not_finite;
     sys.rhs(t, yt, f);
     ++st.rhs_evals;
     return Status::ok;

@@ -125,9 +125,9 @@ BUBBLY_HD inline double max(double a, double b) { return a > b ? a : b; }
 
 template <int N>
 BUBBLY_HD bool all_finite(const double* y) {
-  for (int k = 0; k < N; ++k)
-    if (!std::isfinite(y[k])) return false;
-  return true;
+  bool finite = true;  // no early return: a branch per component on the device's stage path
+  for (int k = 0; k < N; ++k) finite &= static_cast<bool>(std::isfinite(y[k]));
+  return finite;
 }
 
 /// Root mean square of err_k / (atol_k + rtol max(|y0_k|, |y1_k|)) (Hairer, Norsett & Wanner,
