@@ -304,17 +304,29 @@ struct ClusterExec : MultiBlockExec<ClusterExec> {
         copy[k * cluster_max_warps + blockIdx.x * warps_per_block + threadIdx.x / 32] = m[k];
     }
     sync();
+    // After the barrier every entry a lane reads is loaded before any is compared (lane w and
+    // w + 32: no loop), and the K values go through one shuffle tree together: the phase after
+    // the barrier waits for one round trip to shared memory, not K, and for one tree's
+    // latency. Each value sees the comparisons of the strided loop, in its order (entry 0
+    // first, which decides where there are NaNs).
+    static_assert(cluster_max_warps <= 64, "a lane reads two entries");
+    double r[K], low[K], high[K];
     for (int k = 0; k < K; ++k) {
       const double* values = half + k * cluster_max_warps;
-      double r = values[0];
-      for (unsigned w = lane; w < warps; w += 32)
-        if (r < values[w]) r = values[w];
-      for (int lane_mask = 16; lane_mask > 0; lane_mask >>= 1) {
-        const double o = __shfl_xor_sync(0xffffffffu, r, lane_mask);
-        if (r < o) r = o;
-      }
-      m[k] = r;
+      r[k] = values[0];
+      low[k] = lane < warps ? values[lane] : r[k];
+      high[k] = lane + 32 < warps ? values[lane + 32] : r[k];
     }
+    for (int k = 0; k < K; ++k) {
+      if (r[k] < low[k]) r[k] = low[k];
+      if (r[k] < high[k]) r[k] = high[k];
+    }
+    for (int lane_mask = 16; lane_mask > 0; lane_mask >>= 1)
+      for (int k = 0; k < K; ++k) {
+        const double o = __shfl_xor_sync(0xffffffffu, r[k], lane_mask);
+        if (r[k] < o) r[k] = o;
+      }
+    for (int k = 0; k < K; ++k) m[k] = r[k];
   }
 
   template <class F>
