@@ -877,7 +877,9 @@ BUBBLY_HD double layer_finish_gas(Exec& ex, const LayerModel<Kernel, Medium>& M,
                                   const LayerArrays& A, const WorkOrder& order, double t,
                                   long step) {
   const long n = M.n;
-  const double weight = rate_filter_weight(t - A.s->t_last, M.rate_window);
+  // The filter's weight (an exp and a division) only where there is foam to filter, from the
+  // last time read here: the lead writes the new one after the first pass.
+  const double t_last = A.s->t_last;
   // The last order by x is checked against the end positions in this pass (position i and
   // its successor), where the foam's pass would otherwise check it in a phase of its own.
   const bool by_x_checked = A.s->by_x_ready && !M.continuity_rate;
@@ -907,6 +909,7 @@ BUBBLY_HD double layer_finish_gas(Exec& ex, const LayerModel<Kernel, Medium>& M,
     return first.b;
   }
   const double rho0 = M.law.medium.tait.rho0;
+  const double weight = rate_filter_weight(t - t_last, M.rate_window);
   // A stage-2 particle with its rate of K: the filter, then stage 2 -> 3 if it is alone.
   auto finish_foam = [&](long i, double rate) {
     A.Kdot[i] = filtered_rate(A.Kdot[i], rate, weight, A.entered[i] != 0);

@@ -219,7 +219,7 @@ struct IkwParticleSystem {
     J[0] = 0.0;
     J[1] = 1.0;
     J[2] = (dA_dR / rho_l - A_over_rho_l * log_slope - a) / R;
-    J[3] = (bubble_wall_pressure_dRdot(wall, R) / rho_l - 3.0 * Rdot) / R;
+    J[3] = (wall_quotient(bubble_wall_pressure_dRdot(wall, R), rho_l) - 3.0 * Rdot) / R;
   }
 
   BUBBLY_HD bool admissible(const double* y) const {
