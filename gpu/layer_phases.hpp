@@ -760,7 +760,7 @@ BUBBLY_HD inline void layer_add_impulses(LayerScalars& s, double dt) {
 /// 4 (tests/test_resident_layer.cpp counts both), for a step that can be 3.3 times longer (cfl 1
 /// against 0.3) at about the same error (docs/speed-accuracy.md).
 template <class Exec, class Kernel, class Medium, class After>
-BUBBLY_HD void layer_hydro_verlet(Exec& ex, const LayerModel<Kernel, Medium>& M,
+BUBBLY_HD bool layer_hydro_verlet(Exec& ex, const LayerModel<Kernel, Medium>& M,
                                   const LayerArrays& A, double dt, After&& after) {
   const long n = M.n;
   const double half = 0.5 * dt;
@@ -787,6 +787,7 @@ BUBBLY_HD void layer_hydro_verlet(Exec& ex, const LayerModel<Kernel, Medium>& M,
     return bad;
   });
   ex.lead([&] { A.s->invalid = invalid ? 1 : 0; });
+  return invalid;
 }
 
 /// The predictor-corrector's step of the hydrodynamics (SphHydro::step_predictor_corrector)
@@ -946,10 +947,12 @@ BUBBLY_HD double layer_finish_gas(Exec& ex, const LayerModel<Kernel, Medium>& M,
 }
 
 /// The checks of SphHydro::finish_step: the first particle with a bad density, velocity or
-/// position.
+/// position, where the step's reduction found one (`invalid`, which every thread has: not
+/// read back from A.s->invalid after the barriers since).
 template <class Exec, class Kernel, class Medium>
-BUBBLY_HD void layer_check(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A) {
-  if (!A.s->invalid) return;
+BUBBLY_HD void layer_check(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
+                           bool invalid) {
+  if (!invalid) return;
   ex.serial([&] {
     for (long i = 0; i < M.n; ++i) {
       if (!(A.rho[i] > 0.0) || !std::isfinite(A.rho[i])) {
@@ -987,36 +990,42 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
   double ring_rate = -1.0;
   WorkOrder order = WorkOrder::of(A, ex.first_item());
   while (true) {
-    const double t = A.s->t;
-    const long steps = A.s->steps;
-    if (A.s->failure != failure_none || !(t < t_stop) || (max_steps >= 0 && steps >= max_steps))
+    // The scalars the step's head reads, loaded together before the first test on them: each
+    // was written before the barriers that ended the last step, and none changes before its
+    // use here, so the head waits for one round trip to memory instead of one per test.
+    const double t = A.s->t, c_max = A.s->c_max, mu_max = A.s->mu_max, last_dt = A.s->last_dt;
+    const long steps = A.s->steps, stage_change_step = A.s->stage_change_step;
+    const int failure = A.s->failure;
+    const unsigned long long event_count = A.s->event_count;
+    if (failure != failure_none || !(t < t_stop) || (max_steps >= 0 && steps >= max_steps))
       break;
-    if (A.s->event_count + 2 * static_cast<unsigned long long>(M.n) >
+    if (event_count + 2 * static_cast<unsigned long long>(M.n) >
         static_cast<unsigned long long>(A.event_capacity)) {
       ex.lead([&] { A.s->stopped_for_events = 1; });
       break;
     }
     // A stage changed at the last step's end: the work order again. The condition holds for
     // every thread alike: stage_change_step is written only at a step's end, after barriers.
-    if (A.s->stage_change_step == steps) {
+    if (stage_change_step == steps) {
       ex.serial([&] { A.s->n_work = layer_work_order(A.stage, M.n, A.work); });
       order = WorkOrder::of(A, ex.first_item());
     }
     ex.begin_step();
-    double stable = sph_stable_step(M.cfl, M.pair.h, A.s->c_max, A.s->mu_max, M.pair.av);
+    double stable = sph_stable_step(M.cfl, M.pair.h, c_max, mu_max, M.pair.av);
     if (M.ring_phase > 0.0) {
       if (ring_rate < 0.0)
         ring_rate = ex.max(M.n, 0.0, [&](long i) { return layer_ring_rate(M, A, i); });
       if (ring_rate > 0.0 && std::isfinite(ring_rate))
         stable = std::fmin(stable, M.ring_phase / ring_rate);
     }
-    const NextStep next = next_step(rule, stable, t, target, steps, A.s->last_dt);
+    const NextStep next = next_step(rule, stable, t, target, steps, last_dt);
     const double dt = next.dt, first_dt = M.strang ? 0.5 * dt : dt;
+    bool invalid = false;
     if (M.verlet) {
       // Verlet's drift keeps no start values to go back to if a bubble fails: the first
       // bubble step is a phase of its own.
       if (layer_bubbles<Method>(ex, M, A, t, first_dt)) break;
-      layer_hydro_verlet(ex, M, A, dt, [&](long i) {
+      invalid = layer_hydro_verlet(ex, M, A, dt, [&](long i) {
         if (M.strang) layer_bubble<Method>(ex, M, A, i, t + 0.5 * dt, 0.5 * dt);
       });
       if (M.strang && layer_bubble_failure(ex, M, A)) break;
@@ -1055,7 +1064,7 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
       }
       if (stopped) break;
       // This thread's particles were corrected in the pass: their flag, reduced.
-      const bool invalid = ex.any(order.n, [&](long) { return bad; });
+      invalid = ex.any(order.n, [&](long) { return bad; });
       ex.lead([&] { A.s->invalid = invalid ? 1 : 0; });
       if (M.strang && layer_bubble_failure(ex, M, A)) break;
     }
@@ -1066,7 +1075,7 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
       A.s->steps = steps + 1;
     });
     ring_rate = layer_finish_gas(ex, M, A, order, t_new, steps + 1);
-    layer_check(ex, M, A);
+    layer_check(ex, M, A, invalid);
     if (next.lands) break;
   }
   ex.flush(A.s->stats);
