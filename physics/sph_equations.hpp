@@ -86,11 +86,14 @@ BUBBLY_HD inline void sph_pair_rates(const SphPairRule<D, Kernel>& rule, const S
   if constexpr (Momentum) {
     double v_dot_r = 0.0;
     for (int k = 0; k < D; ++k) v_dot_r += dv[k] * dx[k];
-    const double visc =
-        monaghan_viscosity(rule.av, v_dot_r, r2, rule.h, 0.5 * (si.c + cj), si.rho + rhoj);
-    if (v_dot_r < 0.0) {
+    // The viscosity and the viscous mu in one branch, so that the device issues their two
+    // divisions together rather than one branch's after the other's. The branch is
+    // monaghan_viscosity's own test (a NaN v.r takes the viscosity), and mu_max keeps its own.
+    double visc = 0.0;
+    if (!(v_dot_r >= 0.0)) {
+      visc = monaghan_viscosity(rule.av, v_dot_r, r2, rule.h, 0.5 * (si.c + cj), si.rho + rhoj);
       const double mu = -rule.h * v_dot_r / (r2 + rule.av.eps * rule.h * rule.h);
-      if (mu_max < mu) mu_max = mu;
+      if (v_dot_r < 0.0 && mu_max < mu) mu_max = mu;
     }
     const double s = -mj * (si.pr2 + pr2j + visc);
     for (int k = 0; k < D; ++k) a[k] += s * grad[k];
