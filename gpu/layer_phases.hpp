@@ -649,11 +649,15 @@ BUBBLY_HD void layer_sweep(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
       const double r2 = dx[0] * dx[0];
       if (r2 >= rule.r2max || j == i) continue;
       ++count;
-      const double dv[1] = {vi - A.v[j]};
-      sph_pair_rates<Momentum, Continuity>(rule, si, dx, dv, r2, A.m[j], A.rho[j], A.pr2[j], A.c[j],
-                                           a, drho, mu);
-      if (outer)
-        ambient_surface_pair(rule, M.p_ambient, A.m[j], inv_rho2_i, A.inv_rho2[j], dx, r2, amb);
+      const double dv[1] = {vi - A.v[j]}, mj = A.m[j];
+      // The outer particle's term of the ambient takes the pair's gradient too (taken once),
+      // and its load goes with the pair's.
+      const double inv_rho2_j = outer ? A.inv_rho2[j] : 0.0;
+      double grad[1];
+      rule.gradient(dx, r2, grad);
+      sph_pair_rates_at<Momentum, Continuity>(rule, si, dx, dv, r2, grad, mj, A.rho[j], A.pr2[j],
+                                              A.c[j], a, drho, mu);
+      if (outer) ambient_surface_pair_at<1>(M.p_ambient, mj, inv_rho2_i, inv_rho2_j, grad, amb);
     }
     double acc = a[0];
     if (xi < M.radius) {
@@ -997,8 +1001,7 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
     const long steps = A.s->steps, stage_change_step = A.s->stage_change_step;
     const int failure = A.s->failure;
     const unsigned long long event_count = A.s->event_count;
-    if (failure != failure_none || !(t < t_stop) || (max_steps >= 0 && steps >= max_steps))
-      break;
+    if (failure != failure_none || !(t < t_stop) || (max_steps >= 0 && steps >= max_steps)) break;
     if (event_count + 2 * static_cast<unsigned long long>(M.n) >
         static_cast<unsigned long long>(A.event_capacity)) {
       ex.lead([&] { A.s->stopped_for_events = 1; });

@@ -19,6 +19,15 @@ namespace bubbly {
 /// velocity.
 BUBBLY_HD inline double mirror_component(int k, double value) { return k == 0 ? -value : value; }
 
+/// ambient_surface_pair (below) with the pair's kernel gradient grad already taken (the sweep's,
+/// for its rates).
+template <int D>
+BUBBLY_HD inline void ambient_surface_pair_at(double p_ambient, double mj, double inv_rho2_i,
+                                              double inv_rho2_j, const double* grad, double* a) {
+  const double s = p_ambient * mj * (inv_rho2_i + inv_rho2_j);
+  for (int k = 0; k < D; ++k) a[k] += s * grad[k];
+}
+
 /// Adds the ambient's outer-surface term of the pair (i, j) to particle i's acceleration a.
 template <int D, class Kernel>
 BUBBLY_HD inline void ambient_surface_pair(const SphPairRule<D, Kernel>& rule, double p_ambient,
@@ -26,8 +35,7 @@ BUBBLY_HD inline void ambient_surface_pair(const SphPairRule<D, Kernel>& rule, d
                                            const double* dx, double r2, double* a) {
   double grad[D];
   rule.gradient(dx, r2, grad);
-  const double s = p_ambient * mj * (inv_rho2_i + inv_rho2_j);
-  for (int k = 0; k < D; ++k) a[k] += s * grad[k];
+  ambient_surface_pair_at<D>(p_ambient, mj, inv_rho2_i, inv_rho2_j, grad, a);
 }
 
 /// The acceleration the ambient gives the outermost particle when it is alone: -p_a face / m

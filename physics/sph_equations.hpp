@@ -68,16 +68,13 @@ struct SphSelf {
   double rho, pr2, c;
 };
 
-/// Adds the pair (i, j) to particle i's rates: a (momentum, per component), drho
-/// (continuity). dx = x_i - x_j, dv = v_i - v_j. mu_max takes the pair's viscous mu,
-/// h |v_ij . r_ij| / (r^2 + eps h^2), if it approaches (the time step's viscous bound).
+/// sph_pair_rates (below) with the pair's kernel gradient grad already taken (rule.gradient),
+/// for a caller that needs the gradient for another term of the same pair too.
 template <bool Momentum, bool Continuity, int D, class Kernel>
-BUBBLY_HD inline void sph_pair_rates(const SphPairRule<D, Kernel>& rule, const SphSelf& si,
-                                     const double* dx, const double* dv, double r2, double mj,
-                                     double rhoj, double pr2j, double cj, double* a, double& drho,
-                                     double& mu_max) {
-  double grad[D];
-  rule.gradient(dx, r2, grad);
+BUBBLY_HD inline void sph_pair_rates_at(const SphPairRule<D, Kernel>& rule, const SphSelf& si,
+                                        const double* dx, const double* dv, double r2,
+                                        const double* grad, double mj, double rhoj, double pr2j,
+                                        double cj, double* a, double& drho, double& mu_max) {
   if constexpr (Continuity) {
     double v_dot_grad = 0.0;
     for (int k = 0; k < D; ++k) v_dot_grad += dv[k] * grad[k];
@@ -98,6 +95,20 @@ BUBBLY_HD inline void sph_pair_rates(const SphPairRule<D, Kernel>& rule, const S
     const double s = -mj * (si.pr2 + pr2j + visc);
     for (int k = 0; k < D; ++k) a[k] += s * grad[k];
   }
+}
+
+/// Adds the pair (i, j) to particle i's rates: a (momentum, per component), drho
+/// (continuity). dx = x_i - x_j, dv = v_i - v_j. mu_max takes the pair's viscous mu,
+/// h |v_ij . r_ij| / (r^2 + eps h^2), if it approaches (the time step's viscous bound).
+template <bool Momentum, bool Continuity, int D, class Kernel>
+BUBBLY_HD inline void sph_pair_rates(const SphPairRule<D, Kernel>& rule, const SphSelf& si,
+                                     const double* dx, const double* dv, double r2, double mj,
+                                     double rhoj, double pr2j, double cj, double* a, double& drho,
+                                     double& mu_max) {
+  double grad[D];
+  rule.gradient(dx, r2, grad);
+  sph_pair_rates_at<Momentum, Continuity>(rule, si, dx, dv, r2, grad, mj, rhoj, pr2j, cj, a, drho,
+                                          mu_max);
 }
 
 }  // namespace bubbly
