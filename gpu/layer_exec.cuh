@@ -152,14 +152,8 @@ struct DeviceCounters {
       if (counts[k]) atomicAdd(totals + k, counts[k]), counts[k] = 0;
   }
   __device__ void closure_evaluations(int) {}  // HostExec's diagnostic
-  /// The counter's value before this thread's increment. The atomic is written out so that
-  /// each thread's stays its own: atomicAdd on an address the warp shares becomes one atomic
-  /// for the warp, whose answer is shuffled to the lanes at once, and the lane then waits for
-  /// it where it is asked, not where its answer is used (the sweep asks early for this).
   __device__ unsigned long long increment(unsigned long long* counter) {
-    unsigned long long before;
-    asm volatile("atom.add.u64 %0, [%1], 1;" : "=l"(before) : "l"(counter) : "memory");
-    return before;
+    return atomicAdd(counter, 1ull);
   }
   __device__ void lower(int* slot, int v) { atomicMin(slot, v); }
 };

@@ -62,6 +62,14 @@ constexpr bool dopri5_update_weights_match() {
 }
 static_assert(dopri5_update_weights_match(), "the update weights are the stage weights' columns");
 
+/// A table of the method as the code that reads it is compiled: the device's copy in constant
+/// memory, or the host's.
+#if defined(__CUDA_ARCH__)
+#define BUBBLY_DOPRI5_TABLE(name) dopri5_##name##_device
+#else
+#define BUBBLY_DOPRI5_TABLE(name) dopri5_##name
+#endif
+
 /// How the device's rolled stage loop forms each stage's state by default (Dopri5Stepper's
 /// RunningSums): from sums kept running as each k arrives, on the device; from the k's kept,
 /// on the host (whose loop unrolls and folds the weights).
@@ -76,36 +84,21 @@ struct Dopri5Stepper {
   static constexpr int local_order = 5;
   static constexpr double e1 = 71.0 / 57600, e3 = -71.0 / 16695, e4 = 71.0 / 1920,
                           e5 = -17253.0 / 339200, e6 = 22.0 / 525, e7 = -1.0 / 40;
+  static_assert(dopri5_error_weights[1] == e3 && dopri5_error_weights[2] == e4 &&
+                    dopri5_error_weights[3] == e5 && dopri5_error_weights[4] == e6 &&
+                    dopri5_error_weights[5] == e7,
+                "the running form's error weights are the kept form's");
   /// a[s][j], the weight of k_{j+1} in stage s's state (zero where the method has none), and
-  /// the stage's node c; s = 0 ... 5 for k2 ... k7.
+  /// the stage's node c; s = 0 ... 5 for k2 ... k7. The device reads the tables from constant
+  /// memory: the rolled loop's s is not a constant.
   BUBBLY_HD static double stage_weight(int s, int j) {
-#if defined(__CUDA_ARCH__)
-    return dopri5_stage_weights_device[s][j];  // the rolled loop's s is not a constant
-#else
-    return dopri5_stage_weights[s][j];
-#endif
+    return BUBBLY_DOPRI5_TABLE(stage_weights)[s][j];
   }
-  BUBBLY_HD static double stage_node(int s) {
-#if defined(__CUDA_ARCH__)
-    return dopri5_stage_nodes_device[s];
-#else
-    return dopri5_stage_nodes[s];
-#endif
-  }
+  BUBBLY_HD static double stage_node(int s) { return BUBBLY_DOPRI5_TABLE(stage_nodes)[s]; }
   BUBBLY_HD static double update_weight(int s, int m) {
-#if defined(__CUDA_ARCH__)
-    return dopri5_update_weights_device[s][m];
-#else
-    return dopri5_update_weights[s][m];
-#endif
+    return BUBBLY_DOPRI5_TABLE(update_weights)[s][m];
   }
-  BUBBLY_HD static double error_weight(int s) {
-#if defined(__CUDA_ARCH__)
-    return dopri5_error_weights_device[s];
-#else
-    return dopri5_error_weights[s];
-#endif
-  }
+  BUBBLY_HD static double error_weight(int s) { return BUBBLY_DOPRI5_TABLE(error_weights)[s]; }
   // PI controller of DOPRI5: h_new = h / fac, fac = err^(0.2 - 0.75 beta) / err_old^beta / safe.
   static constexpr double beta = 0.04, expo = 0.2 - 0.75 * beta, safe = 0.9;
   static constexpr double fac_min = 0.2, fac_max = 10.0;  // bounds of h_new / h
