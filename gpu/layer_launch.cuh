@@ -4,6 +4,8 @@
 // -fmad and in the Variant tag that keeps their kernels apart.
 #include <cuda_runtime.h>
 
+#include <type_traits>
+
 #include "gpu/cluster_launch.cuh"
 #include "gpu/layer_exec.cuh"
 #include "gpu/layer_resident.hpp"
@@ -62,8 +64,19 @@ __global__ void __launch_bounds__(layer_block_size)
 static_assert(cluster_max_blocks * cluster_block_size / 32 <= cluster_max_warps,
               "a cluster's warps must fit ClusterExec's reduction");
 
+// The blocks an SM the cluster's run kernel is compiled for. A cluster puts one block on an
+// SM, so this bounds registers, not occupancy: 3 holds ptxas to 168 registers a thread
+// (65536 / (3 x 128), rounded down to 8). For dopri5 that is the count it takes unbound too,
+// but allocated with fewer spills (at 1208202, 28/76 B of spill stores/loads against 80/216 B),
+// and 0.5% (H100) to 0.8% (H200) fewer cycles a step of the seed (docs/performance.md, "The
+// launch bound, timed"); rk4's allocation is the same either way (168 registers, no spills).
+// Rosenbrock's kernel takes 255 registers unbound and spills 608 B bound: it gets 1, which
+// ptxas treats as no bound (the same 255 registers, 8/8 B of spills).
+template <class Method>
+inline constexpr int cluster_min_blocks_per_sm = std::is_same_v<Method, ode::Rosenbrock> ? 1 : 3;
+
 template <class Variant, class Method, class Kernel, class Medium>
-__global__ void __launch_bounds__(cluster_block_size)
+__global__ void __launch_bounds__(cluster_block_size, cluster_min_blocks_per_sm<Method>)
     run_layer_cluster_kernel(const __grid_constant__ LayerModel<Kernel, Medium> model,
                              const __grid_constant__ LayerArrays arrays, double target,
                              double t_stop, long max_steps, StepRule rule) {
