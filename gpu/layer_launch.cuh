@@ -71,7 +71,7 @@ static_assert(cluster_max_blocks * cluster_block_size / 32 <= cluster_max_warps,
 // and 0.5% (H100) to 0.8% (H200) fewer cycles a step of the seed (docs/performance.md, "The
 // launch bound, timed"); rk4's allocation is the same either way (168 registers, no spills).
 // Rosenbrock's kernel takes 255 registers unbound and spills 608 B bound: it gets 1, which
-// ptxas treats as no bound (the same 255 registers, 8/8 B of spills).
+// ptxas treats as no bound (the same 255 registers).
 template <class Method>
 inline constexpr int cluster_min_blocks_per_sm = std::is_same_v<Method, ode::Rosenbrock> ? 1 : 3;
 

@@ -93,7 +93,7 @@ struct LayerScalars {
   double c_max, mu_max;
   double impulse, ambient_impulse, ambient_work;
   double wall_force, ambient_force, ambient_power;
-  int have_rates, by_x_ready, near_count, invalid;
+  int have_rates, by_x_ready, near_count;
   /// Whether the last order by (cell, index) was still sorted at the sweep that checked it: 1
   /// from the predictor's phase, lowered to 0 by any item that found its successor out of order.
   int order_kept;
@@ -762,7 +762,8 @@ BUBBLY_HD inline void layer_add_impulses(LayerScalars& s, double dt) {
 /// after(i) run on each particle once its state is final (the second bubble half-step). Two cell
 /// lists and two sweeps a step against the predictor-corrector's one of each: 9 barriers instead of
 /// 4 (tests/test_resident_layer.cpp counts both), for a step that can be 3.3 times longer (cfl 1
-/// against 0.3) at about the same error (docs/speed-accuracy.md).
+/// against 0.3) at about the same error (docs/speed-accuracy.md). Returns whether any
+/// particle's end state is inadmissible (every thread has the answer).
 template <class Exec, class Kernel, class Medium, class After>
 BUBBLY_HD bool layer_hydro_verlet(Exec& ex, const LayerModel<Kernel, Medium>& M,
                                   const LayerArrays& A, double dt, After&& after) {
@@ -784,14 +785,12 @@ BUBBLY_HD bool layer_hydro_verlet(Exec& ex, const LayerModel<Kernel, Medium>& M,
                                                           A.v[i] = A.v0[i] + dt * A.acc[i];
                                                           A.x[i] += half * A.v[i];
                                                         })));
-  const bool invalid = ex.any(n, [&](long i) {
+  return ex.any(n, [&](long i) {
     A.rho[i] += half * A.drho[i];
     const bool bad = !sph_admissible(A.rho[i], A.v[i]);
     after(i);
     return bad;
   });
-  ex.lead([&] { A.s->invalid = invalid ? 1 : 0; });
-  return invalid;
 }
 
 /// The predictor-corrector's step of the hydrodynamics (SphHydro::step_predictor_corrector)
@@ -951,8 +950,8 @@ BUBBLY_HD double layer_finish_gas(Exec& ex, const LayerModel<Kernel, Medium>& M,
 }
 
 /// The checks of SphHydro::finish_step: the first particle with a bad density, velocity or
-/// position, where the step's reduction found one (`invalid`, which every thread has: not
-/// read back from A.s->invalid after the barriers since).
+/// position, where the step's reduction found one (`invalid`, which every thread has from the
+/// reduction's answer, so nothing is stored for it).
 template <class Exec, class Kernel, class Medium>
 BUBBLY_HD void layer_check(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
                            bool invalid) {
@@ -1068,7 +1067,6 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
       if (stopped) break;
       // This thread's particles were corrected in the pass: their flag, reduced.
       invalid = ex.any(order.n, [&](long) { return bad; });
-      ex.lead([&] { A.s->invalid = invalid ? 1 : 0; });
       if (M.strang && layer_bubble_failure(ex, M, A)) break;
     }
     const double t_new = next.lands ? target : t + dt;
