@@ -25,7 +25,7 @@ inline constexpr int block_reduction_doubles = 128;
 /// particles, 24 idle lanes) into two groups that the compiler does not bring together again
 /// before the reduction that follows; its shuffles and its barrier then take the path for a
 /// divergent warp, one group at a time: 4,500 cycles a phase more than any other warp's, on
-/// the step's critical path in the sweep (docs/performance.md). The items and their order in
+/// the step's critical path in the sweep (docs/gpu-tuning-log.md). The items and their order in
 /// each thread are the same.
 template <class F>
 __device__ void warp_strided(long first, long stride, long n, F&& f) {

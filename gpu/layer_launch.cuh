@@ -68,7 +68,7 @@ static_assert(cluster_max_blocks * cluster_block_size / 32 <= cluster_max_warps,
 // SM, so this bounds registers, not occupancy: 3 holds ptxas to 168 registers a thread
 // (65536 / (3 x 128), rounded down to 8). For dopri5 that is the count it takes unbound too,
 // but allocated with fewer spills (at 1208202, 28/76 B of spill stores/loads against 80/216 B),
-// and 0.5% (H100) to 0.8% (H200) fewer cycles a step of the seed (docs/performance.md, "The
+// and 0.5% (H100) to 0.8% (H200) fewer cycles a step of the seed (docs/gpu-tuning-log.md, "The
 // launch bound, timed"); rk4's allocation is the same either way (168 registers, no spills).
 // Rosenbrock's kernel takes 255 registers unbound and spills 608 B bound: it gets 1, which
 // ptxas treats as no bound (the same 255 registers).

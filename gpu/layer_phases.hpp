@@ -161,7 +161,7 @@ inline constexpr long layer_work_padding = 32;
 /// particles in index order, then, from the next multiple of 32 slots, the others in index
 /// order, -1 in the slots between. A warp then holds bubble steps or the foam's and the lone
 /// particles' closures, not both: the foam's closure is an iteration, and a warp holding both
-/// kinds runs the two paths one after the other (docs/performance.md, "Measured again: the
+/// kinds runs the two paths one after the other (docs/gpu-tuning-log.md, "Measured again: the
 /// foam's closures moved, timed"). The identity where all particles are of one kind. Returns
 /// the slots used, at most n + layer_work_padding - 1. One thread's loop: made only when a
 /// stage changed.
@@ -1035,7 +1035,7 @@ BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const
       // The predictor-corrector. Both bubble half-steps go through the one call site of the
       // pass below, a loop of two that the device compiler keeps rolled: the kernel then
       // holds one copy of the integrator on the step's path, not two (a small scene's warps
-      // wait a quarter of their time for instructions, docs/performance.md). The first is in
+      // wait a quarter of their time for instructions, docs/gpu-tuning-log.md). The first is in
       // the predictor's phase with no barrier of its own (the predictor takes the same
       // particles on the same threads), but for a run's first step, whose rates are swept
       // first at the state after the bubble steps; the second follows each particle's

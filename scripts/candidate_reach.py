@@ -4,7 +4,7 @@ snapshots of a 1D SPH run: the CPU's cell list (cells one kernel support wide fr
 particle, sorted by (cell, index)) built from each snapshot's x, and for every particle the
 sorted positions of the cells around its own, counted below and above its own position: the
 steps the GPU sweep's walk takes each way. It was written for a window of 5 positions a side
-loaded at once (5207bb5), which was slower and was reverted (docs/performance.md, "The
+loaded at once (5207bb5), which was slower and was reverted (docs/gpu-tuning-log.md, "The
 candidates' window"). Debian's python3 and python3-h5py.
 
     scripts/candidate_reach.py RUN/snapshots.h5 SUPPORT [REACH]

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# On a machine with an NVIDIA GPU and Nsight Compute: the profiles behind docs/performance.md,
-# from a bubbly built here with
+# On a machine with an NVIDIA GPU and Nsight Compute: the profiles behind docs/performance.md
+# and docs/gpu-tuning-log.md, from a bubbly built here with
 #   cmake -S . -B build-dev -DCMAKE_CUDA_FLAGS=-lineinfo
 # (line information changes no machine code). All sections, the metrics exported as raw.csv:
 #   scripts/gpu_profile.sh BUBBLY OUT_DIR          the seed scene's second launch of the

@@ -3,7 +3,7 @@
 # (nvcc -O3 for compute_90, the build's include paths; about 2 minutes on 2 cores):
 #   scripts/kernel_calls.sh [SOURCE_TREE]      (default: this checkout)
 # A kernel that calls layer_predict or layer_run_to reads the layer through generic pointers
-# (docs/performance.md, "The out-of-line phases"); the device counters' tick_timed and
+# (docs/gpu-tuning-log.md, "The out-of-line phases"); the device counters' tick_timed and
 # offer_work and the accurate pow are out of line by design.
 set -euo pipefail
 src=$(readlink -f "${1:-$(dirname "$0")/..}")

@@ -2,7 +2,7 @@
 """The instructions a profiled kernel executed, by opcode, from scripts/gpu_profile.sh's
 sass.csv in OUT_DIR: per warp and step, counted as scripts/ncu_stalls.py counts them (the
 launch's executed instructions over its 32 particle warps and STEPS steps), with the
-program-counter samples of each (docs/performance.md, "The out-of-line phases"). Local memory
+program-counter samples of each (docs/gpu-tuning-log.md, "The out-of-line phases"). Local memory
 (LDL, STL) and calls (CALL, RET) tell a spilled or out-of-line build. Debian's python3 alone.
 
     scripts/ncu_opcodes.py OUT_DIR STEPS [OPCODE ...]

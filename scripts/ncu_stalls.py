@@ -2,7 +2,7 @@
 """What a profiled kernel's warps wait for, from scripts/gpu_profile.sh's exports (raw.csv and
 sass.csv in OUT_DIR): the shares of the stall reasons (program-counter samples), the
 instructions a warp runs, the kernel's size, and the code regions with the most samples
-(executed runs of instructions) with what their samples wait for (docs/performance.md).
+(executed runs of instructions) with what their samples wait for (docs/gpu-tuning-log.md).
 Debian's python3 alone.
 
     scripts/ncu_stalls.py OUT_DIR [STEPS]      STEPS: steps in the launch (to give per step)

@@ -184,7 +184,7 @@ struct Dopri5Stepper {
     // k[j] is k_{j+2}. Stage s (0 ... 5) evaluates k_{s+2} at y + h * sum_{j<=s} a[s][j] k_{j+1};
     // the last stage's state is the 5th-order solution. The device keeps the stage loop rolled:
     // one copy of the right-hand side in the kernel instead of six, so that a small scene's
-    // warps, which wait a quarter of their time for instructions (docs/performance.md), find
+    // warps, which wait a quarter of their time for instructions (docs/gpu-tuning-log.md), find
     // it fetched from the second stage on. The host unrolls it, and the weights fold.
     double k[6][N] = {};
     BUBBLY_ROLLED_ON_DEVICE
