@@ -390,12 +390,11 @@ BUBBLY_HD void transposition_sort(Exec& ex, int* order, long n, Less less) {
 
 }  // namespace detail
 
-/// The closure of particle i at its state (ThreeStageClosure::evaluate_one); the foam's
-/// evaluations go to the executor (HostExec's critical path of the closures).
-template <class Exec, class Kernel, class Medium>
-BUBBLY_HD inline void layer_closure(Exec& ex, const LayerModel<Kernel, Medium>& M,
-                                    const LayerArrays& A, long i) {
-  const ThreeStagePoint q = three_stage_point(M.law, A.stage[i], A.rho[i], A.R[i], A.p[i], A.K[i]);
+/// Particle i's closure point q, stored, its foam evaluations to the executor (HostExec's
+/// critical path of the closures).
+template <class Exec>
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_store_closure(Exec& ex, const LayerArrays& A, long i,
+                                                            const ThreeStagePoint& q) {
   ex.closure_evaluations(q.evaluations);
   A.K[i] = q.K;
   A.p[i] = q.p;
@@ -403,23 +402,40 @@ BUBBLY_HD inline void layer_closure(Exec& ex, const LayerModel<Kernel, Medium>& 
   A.p_gas[i] = q.p_gas;
 }
 
-/// The ring rate of particle i's bubble (bubble_ring_rate) if it bounds the step: a stage-1
-/// particle where the bound is on; else 0.
+/// The closure of particle i at its state (ThreeStageClosure::evaluate_one).
+template <class Exec, class Kernel, class Medium>
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_closure(Exec& ex, const LayerModel<Kernel, Medium>& M,
+                                                      const LayerArrays& A, long i) {
+  layer_store_closure(ex, A, i,
+                      three_stage_point(M.law, A.stage[i], A.rho[i], A.R[i], A.p[i], A.K[i]));
+}
+
+/// The ring rate of a bubble (bubble_ring_rate) at a particle's state if it bounds the step: a
+/// stage-1 particle where the bound is on; else 0. The gas pressure at R is the closure's
+/// (layer_bubble says why it is current): the Jacobian takes it from the reference, where the
+/// series is 1 to the bit, not by a power.
 template <class Kernel, class Medium>
-BUBBLY_HD inline double layer_ring_rate(const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
-                                        long i) {
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL double ring_rate_at(const LayerModel<Kernel, Medium>& M,
+                                                       double stage, double rho, double R,
+                                                       double Rdot, double p_gas) {
+  if (!(M.ring_phase > 0.0) || stage != stage_bubbly) return 0.0;
+  return bubble_ring_rate(M.law.medium.at_density(rho).about(R, p_gas), R, Rdot);
+}
+
+/// The same for particle i at its stored state.
+template <class Kernel, class Medium>
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL double layer_ring_rate(const LayerModel<Kernel, Medium>& M,
+                                                          const LayerArrays& A, long i) {
   if (!(M.ring_phase > 0.0) || A.stage[i] != stage_bubbly) return 0.0;
-  // The gas pressure at R is the closure's (layer_bubble says why it is current): the
-  // Jacobian takes it from the reference, where the series is 1 to the bit, not by a power.
-  const double R = A.R[i];
-  return bubble_ring_rate(M.law.medium.at_density(A.rho[i]).about(R, A.p_gas[i]), R, A.Rdot[i]);
+  return ring_rate_at(M, stage_bubbly, A.rho[i], A.R[i], A.Rdot[i], A.p_gas[i]);
 }
 
 /// A stage change of particle i at time t (GasPhaseOperator::switch_stage), recorded.
 template <class Exec, class Kernel, class Medium>
-BUBBLY_HD inline void layer_switch_stage(Exec& ex, const LayerModel<Kernel, Medium>& M,
-                                         const LayerArrays& A, long i, double to, double t,
-                                         long step, int loop) {
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_switch_stage(Exec& ex,
+                                                           const LayerModel<Kernel, Medium>& M,
+                                                           const LayerArrays& A, long i, double to,
+                                                           double t, long step, int loop) {
   const double from = A.stage[i], K_before = A.K[i], p_before = A.p[i];
   A.stage[i] = to;
   A.s->stage_change_step = step;  // every writer writes the same; read after the step's end
@@ -439,8 +455,9 @@ BUBBLY_HD inline void layer_switch_stage(Exec& ex, const LayerModel<Kernel, Medi
 /// particle's rho-frozen system integrated by Method, stage-3 K by its law. A failure is
 /// recorded for layer_bubble_failure to report.
 template <class Method, class Exec, class Kernel, class Medium>
-BUBBLY_HD void layer_bubble(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
-                            long i, double t, double dt) {
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_bubble(Exec& ex, const LayerModel<Kernel, Medium>& M,
+                                                     const LayerArrays& A, long i, double t,
+                                                     double dt) {
   static_assert(Medium::size == 2, "the layer carries (R, R') per particle");
   // Every load the step needs, issued together before the stage decides whether it is taken
   // (each particle has all of them): one wait for memory instead of four in a row, which the
@@ -484,8 +501,9 @@ BUBBLY_HD void layer_bubble(Exec& ex, const LayerModel<Kernel, Medium>& M, const
 /// barrier has made the lowest index final; no thread lowers it again before the next bubble
 /// phase, several barriers on.
 template <class Exec, class Kernel, class Medium>
-BUBBLY_HD bool layer_bubble_failure(Exec& ex, const LayerModel<Kernel, Medium>& M,
-                                    const LayerArrays& A) {
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL bool layer_bubble_failure(Exec& ex,
+                                                             const LayerModel<Kernel, Medium>& M,
+                                                             const LayerArrays& A) {
   const int failed = A.s->bubble_failed;
   if (failed >= static_cast<int>(M.n)) return false;
   ex.lead([&] {
@@ -500,8 +518,8 @@ BUBBLY_HD bool layer_bubble_failure(Exec& ex, const LayerModel<Kernel, Medium>& 
 
 /// The bubble step of every particle over [t, t + dt], one phase; whether a bubble failed.
 template <class Method, class Exec, class Kernel, class Medium>
-BUBBLY_HD bool layer_bubbles(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
-                             double t, double dt) {
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL bool layer_bubbles(Exec& ex, const LayerModel<Kernel, Medium>& M,
+                                                      const LayerArrays& A, double t, double dt) {
   ex.for_each(M.n, [&](long i) { layer_bubble<Method>(ex, M, A, i, t, dt); });
   return layer_bubble_failure(ex, M, A);
 }
@@ -513,8 +531,9 @@ BUBBLY_HD inline MaxPair no_positions() { return {-INFINITY, -INFINITY}; }
 /// The pressure of particle i at its state for a momentum sweep (SphHydro::prepare_momentum):
 /// the closure and P/rho^2; returns its signal speed.
 template <class Exec, class Kernel, class Medium>
-BUBBLY_HD inline double layer_prepare_one(Exec& ex, const LayerModel<Kernel, Medium>& M,
-                                          const LayerArrays& A, long i) {
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL double layer_prepare_one(Exec& ex,
+                                                            const LayerModel<Kernel, Medium>& M,
+                                                            const LayerArrays& A, long i) {
   layer_closure(ex, M, A, i);
   const double inv_rho2 = 1.0 / (A.rho[i] * A.rho[i]);
   A.pr2[i] = (A.p[i] - M.pressure_reference) * inv_rho2;
@@ -525,8 +544,9 @@ BUBBLY_HD inline double layer_prepare_one(Exec& ex, const LayerModel<Kernel, Med
 /// The cell list's frame for positions whose extremes `x_range` are given ({max of -x, max of
 /// x}, as max_pair gives them). Every thread has x_range, so every thread works it out.
 template <class Kernel, class Medium>
-BUBBLY_HD inline detail::CellFrame cell_frame(const LayerModel<Kernel, Medium>& M,
-                                              const LayerArrays& A, MaxPair x_range) {
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL detail::CellFrame cell_frame(const LayerModel<Kernel, Medium>& M,
+                                                                const LayerArrays& A,
+                                                                MaxPair x_range) {
   // min and max from x[0], as std::min and std::max over the positions take them (a NaN
   // x[0] stays; other NaN values are skipped).
   double lo = A.x[0], hi = A.x[0];
@@ -539,7 +559,7 @@ BUBBLY_HD inline detail::CellFrame cell_frame(const LayerModel<Kernel, Medium>& 
 /// After a sweep that found the last order by (cell, index) no longer sorted (each particle's
 /// cell in A.cell): the order sorted again and the places in it (slot, its inverse).
 template <class Exec>
-BUBBLY_HD void layer_sort_cells(Exec& ex, const LayerArrays& A, long n) {
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_sort_cells(Exec& ex, const LayerArrays& A, long n) {
   detail::transposition_passes(ex, A.by_cell, n, [&](int a, int b) {
     return detail::cell_order_before(A.cell[a], a, A.cell[b], b);
   });
@@ -555,8 +575,8 @@ BUBBLY_HD void layer_sort_cells(Exec& ex, const LayerArrays& A, long n) {
 /// The predictor-corrector's step takes the pressure in the predictor's phase and the binning
 /// in the sweep's instead (layer_predict): this is the Verlet step's and a run's first sweep's.
 template <bool Prepare = true, class Exec, class Kernel, class Medium>
-BUBBLY_HD detail::CellFrame layer_cells(Exec& ex, const LayerModel<Kernel, Medium>& M,
-                                        const LayerArrays& A, MaxPair x_range) {
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL detail::CellFrame layer_cells(
+    Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A, MaxPair x_range) {
   const long n = M.n;
   const detail::CellFrame f = cell_frame(M, A, x_range);
   // Each particle's cell, and in the same phase whether the last order is still sorted:
@@ -587,8 +607,9 @@ BUBBLY_HD detail::CellFrame layer_cells(Exec& ex, const LayerModel<Kernel, Mediu
 /// any item out of order lowers A.s->order_kept, and the caller sorts and sweeps again.
 template <bool Momentum = true, bool Continuity = true, bool CheckOrder = false, class Exec,
           class Kernel, class Medium>
-BUBBLY_HD void layer_sweep(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
-                           const detail::CellFrame& frame) {
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_sweep(Exec& ex, const LayerModel<Kernel, Medium>& M,
+                                                    const LayerArrays& A,
+                                                    const detail::CellFrame& frame) {
   const long n = M.n;
   const auto& rule = M.pair;
   const auto cell = [&](int j) { return frame.cell(A.x[j]); };
@@ -740,8 +761,8 @@ BUBBLY_HD void layer_sweep(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
 
 /// The extremes of x after f(i) has moved each particle (one phase).
 template <class Exec, class Kernel, class Medium, class Move>
-BUBBLY_HD MaxPair layer_move(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
-                             Move&& f) {
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL MaxPair layer_move(Exec& ex, const LayerModel<Kernel, Medium>& M,
+                                                      const LayerArrays& A, Move&& f) {
   return ex.max_pair(M.n, no_positions(), [&](long i) {
     f(i);
     return MaxPair{-A.x[i], A.x[i]};
@@ -765,8 +786,10 @@ BUBBLY_HD inline void layer_add_impulses(LayerScalars& s, double dt) {
 /// against 0.3) at about the same error (docs/speed-accuracy.md). Returns whether any
 /// particle's end state is inadmissible (every thread has the answer).
 template <class Exec, class Kernel, class Medium, class After>
-BUBBLY_HD bool layer_hydro_verlet(Exec& ex, const LayerModel<Kernel, Medium>& M,
-                                  const LayerArrays& A, double dt, After&& after) {
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL bool layer_hydro_verlet(Exec& ex,
+                                                           const LayerModel<Kernel, Medium>& M,
+                                                           const LayerArrays& A, double dt,
+                                                           After&& after) {
   const long n = M.n;
   const double half = 0.5 * dt;
   if (!A.s->have_rates) {
@@ -809,8 +832,9 @@ BUBBLY_HD bool layer_hydro_verlet(Exec& ex, const LayerModel<Kernel, Medium>& M,
 /// step then undone to the state after the bubble steps, where the CPU stops (the predictor
 /// keeps the start values, the closure's are kept for this).
 template <class Exec, class Kernel, class Medium>
-BUBBLY_HD bool layer_predict(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
-                             const WorkOrder& order, double dt) {
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL bool layer_predict(Exec& ex, const LayerModel<Kernel, Medium>& M,
+                                                      const LayerArrays& A, const WorkOrder& order,
+                                                      double dt) {
   const long n = M.n;
   if (!A.s->have_rates) {
     layer_sweep(ex, M, A, layer_cells(ex, M, A, layer_move(ex, M, A, [](long) {})));
@@ -857,7 +881,7 @@ BUBBLY_HD bool layer_predict(Exec& ex, const LayerModel<Kernel, Medium>& M, cons
 }
 
 /// The predictor-corrector's corrector of particle i; whether its state is admissible.
-BUBBLY_HD inline bool layer_correct(const LayerArrays& A, long i, double dt) {
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL bool layer_correct(const LayerArrays& A, long i, double dt) {
   midpoint_correct(A.x[i], A.v[i], A.x0[i], A.v0[i], A.acc[i], dt, 0.5 * dt);
   A.rho[i] = A.rho0[i] + dt * A.drho[i];
   return sph_admissible(A.rho[i], A.v[i]);
@@ -877,9 +901,11 @@ BUBBLY_HD inline bool layer_correct(const LayerArrays& A, long i, double dt) {
 /// so that the second does not finish it twice; its filter starts at the next step, as on the
 /// CPU, where it was not in stage 2 when the loop came to it.
 template <class Exec, class Kernel, class Medium>
-BUBBLY_HD double layer_finish_gas(Exec& ex, const LayerModel<Kernel, Medium>& M,
-                                  const LayerArrays& A, const WorkOrder& order, double t,
-                                  long step) {
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL double layer_finish_gas(Exec& ex,
+                                                           const LayerModel<Kernel, Medium>& M,
+                                                           const LayerArrays& A,
+                                                           const WorkOrder& order, double t,
+                                                           long step) {
   const long n = M.n;
   // The filter's weight (an exp and a division) only where there is foam to filter, from the
   // last time read here: the lead writes the new one after the first pass.
@@ -894,18 +920,29 @@ BUBBLY_HD double layer_finish_gas(Exec& ex, const LayerModel<Kernel, Medium>& M,
       ex.lower(&A.s->x_order_kept, 0);
     const long i = order.particle(slot);
     if (i < 0) return MaxPair{0.0, 0.0};
-    if (A.entered[i] == 2) A.entered[i] = 1;  // came back at the last step: filter from now
-    layer_closure(ex, M, A, i);
-    if (leaves_bubbles(A.stage[i], A.K[i], M.K_switch))
+    // The particle's own state, loaded together before the closure and reused after it (the
+    // closure changes none of it but K, p, c and p_g): one wait for memory, not one before the
+    // closure and more behind its stores for the stage tests and the ring rate.
+    const int entered = A.entered[i], neighbours = A.neighbours[i];
+    const double stage = A.stage[i], rho = A.rho[i], R = A.R[i], Rdot = A.Rdot[i];
+    const double p_last = A.p[i], K_last = A.K[i];
+    if (entered == 2) A.entered[i] = 1;  // came back at the last step: filter from now
+    const ThreeStagePoint q = three_stage_point(M.law, stage, rho, R, p_last, K_last);
+    layer_store_closure(ex, A, i, q);
+    if (leaves_bubbles(stage, q.K, M.K_switch)) {
       layer_switch_stage(ex, M, A, i, stage_foam, t, step, 0);
-    const double stage = A.stage[i];
+      return MaxPair{1.0, 0.0};
+    }
     if (stage == stage_foam) return MaxPair{1.0, 0.0};
-    const double next = neighbour_stage(stage, A.neighbours[i], A.K[i]);
+    // A stage-1 particle stays (neighbour_stage changes stages 2 and 3 only); a stage-3 one
+    // that meets a neighbour goes to stage 2, where it has no ring rate.
+    const double next = neighbour_stage(stage, neighbours, q.K);
     if (next != stage) {
       layer_switch_stage(ex, M, A, i, next, t, step, 1);
       if (next == stage_foam) A.entered[i] = 2;
+      return MaxPair{0.0, 0.0};
     }
-    return MaxPair{0.0, layer_ring_rate(M, A, i)};
+    return MaxPair{0.0, ring_rate_at(M, stage, rho, R, Rdot, q.p_gas)};
   });
   ex.lead([&] { A.s->t_last = t; });  // read at the next step, after this one's barriers
   if (!(first.a > 0.0)) {
@@ -953,8 +990,8 @@ BUBBLY_HD double layer_finish_gas(Exec& ex, const LayerModel<Kernel, Medium>& M,
 /// position, where the step's reduction found one (`invalid`, which every thread has from the
 /// reduction's answer, so nothing is stored for it).
 template <class Exec, class Kernel, class Medium>
-BUBBLY_HD void layer_check(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
-                           bool invalid) {
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_check(Exec& ex, const LayerModel<Kernel, Medium>& M,
+                                                    const LayerArrays& A, bool invalid) {
   if (!invalid) return;
   ex.serial([&] {
     for (long i = 0; i < M.n; ++i) {
@@ -985,8 +1022,9 @@ BUBBLY_HD void layer_check(Exec& ex, const LayerModel<Kernel, Medium>& M, const 
 /// rate (layer_finish_gas). Verlet takes 9 (layer_hydro_verlet), its first bubble step a
 /// phase of its own.
 template <class Method, class Exec, class Kernel, class Medium>
-BUBBLY_HD void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A,
-                            double target, double t_stop, long max_steps, StepRule rule) {
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M,
+                                                     const LayerArrays& A, double target,
+                                                     double t_stop, long max_steps, StepRule rule) {
   ex.lead([&] { A.s->stopped_for_events = 0; });
   // The bubbles' ring rate at the current state (the bound, GasPhaseOperator::stable_step,
   // docs/stability.md): its own phase at a call's first step, then from the last step's end.
