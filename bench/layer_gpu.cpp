@@ -124,6 +124,9 @@ void layer_ensemble_gpu(benchmark::State& state) {
           seed_layer_scene(100, 5e-4, 101325.0 * (100.0 + 100.0 * f), 0.5e-4 + 1.5e-4 * f),
           fmt::format("member{}", k), {}, registry.modules()));
     }
+    // One step first, untimed: the kernel's first launch also loads its module (CUDA's lazy
+    // loading, tens of milliseconds that differ by build), which the timed runs should not hold.
+    LayerEnsemble(members).run(1);
     double device = 0.0;
     long particles = 0;
     for (auto _ : state) {

@@ -7,8 +7,15 @@
 # OUT_DIR/K_ROUND.json and OUT_DIR/K_phases.json (K the binary's place in the list; the runs'
 # folders, snapshots and all, go to a temporary folder, removed), prints each run's steps and
 # wall time as it ends, then per binary the wall times, their median and the median time per
-# step. Debian's python3 alone.
+# step, and the kernels' own time (gpu_kernel_seconds) and its median. Debian's python3 alone.
+#
+# The runs load the kernels' module when the CUDA context is made (CUDA_MODULE_LOADING=EAGER
+# unless the environment sets it), not in the first launch, as CUDA's default (lazy) would:
+# there its cost falls inside the timed run, and it differs by build by tens of milliseconds
+# (54 to 58 ms for main 1702051, 7 to 8 ms for 358fe07 on an H100: 5% of a 0.2 ms run, nothing
+# of a 10 ms one; docs/gpu-tuning-log.md, "The phases forced inline in every kernel").
 set -uo pipefail
+export CUDA_MODULE_LOADING=${CUDA_MODULE_LOADING:-EAGER}
 out=$1
 rounds=$2
 shift 2
@@ -62,6 +69,11 @@ for k, path in enumerate(binaries):
     median = statistics.median(walls)
     print(f"{k} {path}: {steps} steps, wall " + ", ".join(f"{w:.3f}" for w in walls)
           + f" s; median {median:.3f} s, {1e6 * median / steps:.1f} us a step")
+    kernels = [s["counters"]["gpu_kernel_seconds"] for s in runs
+               if "gpu_kernel_seconds" in s.get("counters", {})]
+    if kernels:
+        print("   kernels " + ", ".join(f"{t:.3f}" for t in kernels)
+              + f" s; median {statistics.median(kernels):.3f} s")
     timed = summary(f"{k}_phases")
     if timed:
         counters = timed.get("counters", {})
