@@ -58,9 +58,11 @@ part() {  # seconds, name, command...
     "$bin/test_gpu_sph" "gpu sph: backend = cuda runs the resident layer"
   # Verlet, the cooperative grid, the ensemble, the three layouts (Catch's filter splits at
   # commas: wildcards).
-  for t in "*Verlet steps*" "*cooperative grid*" "*ensemble of layers*" "*same steps to the bit*"; do
-    part 60 "memcheck test_gpu_sph $t" "$sanitizer" --tool memcheck --error-exitcode 9 \
-      "$bin/test_gpu_sph" "$t"
+  # The three layouts' case takes 71 s under memcheck on an H100 (2026-12-24).
+  for t in "60 *Verlet steps*" "60 *cooperative grid*" "60 *ensemble of layers*" \
+    "150 *same steps to the bit*"; do
+    part "${t%% *}" "memcheck test_gpu_sph ${t#* }" "$sanitizer" --tool memcheck \
+      --error-exitcode 9 "$bin/test_gpu_sph" "${t#* }"
   done
 } 2>&1 | tee "$out/tests.txt"
 
