@@ -55,6 +55,8 @@ struct ResidentLayer::Engine {
   virtual void run_to(double target, double t_stop, long max_steps, const StepRule& rule,
                       Clock& clock) = 0;
   virtual void synchronise() = 0;
+  /// Stepper::continue_to: the arguments of the next run_to, for the next synchronise().
+  virtual void continue_to(double target, double t_stop, long max_steps, const StepRule& rule) = 0;
   /// The device's launch and phase times (ResidentLayer::counters).
   virtual void counters(Sums& out) const = 0;
   /// Tests: entries k and k + 1 of the emulation's order by (cell, index) swapped.
@@ -78,6 +80,9 @@ struct NoDevice {
   void run_to(ode::Method, double, double, long, const StepRule&) {}
   void download(int, gpu::LayerArrays&, bool, std::vector<gpu::StageEvent>&) {}
   void synchronise(bool) {}
+  void synchronise_then_launch(bool, ode::Method, double, double, long, const StepRule&) {}
+  void take_fields(gpu::LayerArrays&) {}
+  void finish_run() {}
   double last_run_seconds() const { return 0.0; }
   unsigned launch_blocks() const { return 0; }
   unsigned launch_threads() const { return 0; }
@@ -158,8 +163,22 @@ class EngineFor final : public ResidentLayer::Engine {
         run_on_host(target, t_stop, max_steps, rule);
       } else {
 #ifdef BUBBLY_HAVE_CUDA
-        device_->upload_scalars(0, scalars_);
-        device_->run_to(method_, target, t_stop, max_steps, rule);
+        if (launched_) {
+          // The steps the last synchronise() launched behind its fields: these, from this
+          // clock, or the device has gone where the scheduler does not expect.
+          const NextRun& l = *launched_;
+          if (l.target != target || l.t_stop != t_stop || l.max_steps != max_steps ||
+              l.rule.first_step_fraction != rule.first_step_fraction ||
+              l.rule.max_growth != rule.max_growth || l.rule.even_steps != rule.even_steps ||
+              l.clock.t != clock.t || l.clock.last_dt != clock.last_dt ||
+              l.clock.steps != clock.steps)
+            throw std::logic_error("resident layer: run_to is not the one continue_to announced");
+          launched_.reset();
+          device_->finish_run();
+        } else {
+          device_->upload_scalars(0, scalars_);
+          device_->run_to(method_, target, t_stop, max_steps, rule);
+        }
         seconds += device_->last_run_seconds();
         ++launches;
         device_->download(0, host_, false, events_);
@@ -256,8 +275,20 @@ class EngineFor final : public ResidentLayer::Engine {
     stale_ = false;
     gas_.interpolate_concentration();
   }
+  void continue_to(double target, double t_stop, long max_steps, const StepRule& rule) override {
+#ifdef BUBBLY_HAVE_CUDA
+    if (where_ == ResidentLayer::Where::device && started_ && device_)
+      next_ = NextRun{target, t_stop, max_steps, rule, {}};
+#else
+    (void)target;
+    (void)t_stop;
+    (void)max_steps;
+    (void)rule;
+#endif
+  }
   void synchronise() override {
     if (!started_) {  // nothing has run here yet: the modules' own synchronise()
+      next_.reset();
       gas_.synchronise();
       sph_.synchronise();
       gas_.after_synchronise();
@@ -268,8 +299,19 @@ class EngineFor final : public ResidentLayer::Engine {
       gpu::layer_synchronise(ex, model_, host_, stale_);
     } else {
 #ifdef BUBBLY_HAVE_CUDA
-      device_->synchronise(stale_);
-      device_->download(0, host_, true, events_);
+      if (next_) {
+        // The next interval's steps go to the device behind the fields' copy: the host then
+        // waits for the copy alone, and writes the output while they run.
+        device_->synchronise_then_launch(stale_, method_, next_->target, next_->t_stop,
+                                         next_->max_steps, next_->rule);
+        launched_ = next_;
+        launched_->clock = {scalars_.t, scalars_.last_dt, scalars_.steps};
+        next_.reset();
+        device_->take_fields(host_);
+      } else {
+        device_->synchronise(stale_);
+        device_->download(0, host_, true, events_);
+      }
 #endif
       report();
     }
@@ -465,6 +507,15 @@ class EngineFor final : public ResidentLayer::Engine {
   bool started_ = false;
   bool stale_ = false;         ///< steps taken since the last synchronise()
   long first_timed_step_ = 0;  ///< the clock's steps at the first run_to (phase timing)
+  /// A run_to's arguments and the clock it starts from.
+  struct NextRun {
+    double target, t_stop;
+    long max_steps;
+    StepRule rule;
+    ResidentLayer::Clock clock;
+  };
+  std::optional<NextRun> next_;      ///< continue_to's, for the next synchronise()
+  std::optional<NextRun> launched_;  ///< on the device since the last synchronise()
 #ifdef BUBBLY_HAVE_CUDA
   std::unique_ptr<DeviceFor<Kernel>> device_;
 #endif
@@ -492,6 +543,11 @@ void ResidentLayer::run_to(double target, double t_stop, long max_steps, const S
 }
 
 void ResidentLayer::synchronise() { engine_->synchronise(); }
+
+void ResidentLayer::continue_to(double target, double t_stop, long max_steps,
+                                const StepRule& rule) {
+  engine_->continue_to(target, t_stop, max_steps, rule);
+}
 
 double ResidentLayer::run_seconds() const { return engine_->seconds; }
 

@@ -40,6 +40,10 @@ class ResidentLayer final : public Stepper {
   void run_to(double target, double t_stop, long max_steps, const StepRule& rule,
               Clock& clock) override;
   void synchronise() override;
+  /// On the device, the next output interval's steps are launched right behind the fields'
+  /// copy for this output, so that the host writes the output while they run (the host
+  /// emulation and an ensemble member ignore it).
+  void continue_to(double target, double t_stop, long max_steps, const StepRule& rule) override;
   /// Device (or host) seconds spent in run_to so far.
   double run_seconds() const;
   /// The barriers the phases have taken on the host (Where::host, the emulation): one per

@@ -46,19 +46,33 @@ bool Scheduler::emit(Observer* observer) {
   // steps land on output times with or without an observer.
   const double reached = st_.t + same_time_;
   const bool series_due = s_.dt_out > 0 && reached >= series_time(st_.series_index);
-  const bool due =
-      series_due || (st_.next_snapshot < s_.times.size() && s_.times[st_.next_snapshot] <= reached);
-  if (due && observer) synchronise();
-  if (series_due) {
-    if (observer) observer->series(st_.t);
+  const std::size_t first_snapshot = st_.next_snapshot;
+  if (series_due)
     while (series_time(st_.series_index) <= reached) ++st_.series_index;
-  }
-  while (st_.next_snapshot < s_.times.size() && s_.times[st_.next_snapshot] <= reached) {
-    if (observer) observer->snapshot(st_.t);
+  while (st_.next_snapshot < s_.times.size() && s_.times[st_.next_snapshot] <= reached)
     ++st_.next_snapshot;
+  const bool due = series_due || st_.next_snapshot > first_snapshot;
+  if (due && observer) {
+    // The indices stand as the next call of run_to will find them: a stepper told its
+    // arguments may take those steps while the output below is written.
+    if (stepper_ && continues())
+      stepper_->continue_to(next_target(), s_.t_end - same_time_, s_.max_steps, step_rule());
+    synchronise();
   }
-  if (observer) observer->progress(st_.t, st_.steps);
+  if (observer) {
+    if (series_due) observer->series(st_.t);
+    for (std::size_t k = first_snapshot; k < st_.next_snapshot; ++k) observer->snapshot(st_.t);
+    observer->progress(st_.t, st_.steps);
+  }
   return due && observer;
+}
+
+bool Scheduler::continues() const {
+  return st_.t < s_.t_end - same_time_ && (s_.max_steps < 0 || st_.steps < s_.max_steps);
+}
+
+StepRule Scheduler::step_rule() const {
+  return {s_.first_step_fraction, s_.max_growth, s_.even_steps};
 }
 
 void Scheduler::run(double t0, Observer* observer) {
@@ -80,10 +94,10 @@ void Scheduler::resume(const SchedulerState& state, Observer* observer) {
 }
 
 void Scheduler::loop(Observer* observer) {
-  const StepRule rule{s_.first_step_fraction, s_.max_growth, s_.even_steps};
+  const StepRule rule = step_rule();
   if (stepper_) {
     // The stepper takes the same steps, many at a time: up to the next output time each call.
-    while (st_.t < s_.t_end - same_time_ && (s_.max_steps < 0 || st_.steps < s_.max_steps)) {
+    while (continues()) {
       Stepper::Clock clock{st_.t, st_.last_dt, st_.steps};
       const auto adopt = [&] {
         st_.t = clock.t;
@@ -106,7 +120,7 @@ void Scheduler::loop(Observer* observer) {
     synchronise();
     return;
   }
-  while (st_.t < s_.t_end - same_time_ && (s_.max_steps < 0 || st_.steps < s_.max_steps)) {
+  while (continues()) {
     double stable = std::numeric_limits<double>::infinity();
     for (auto* op : ops_) stable = std::min(stable, op->stable_step());
     // An impulsive start (a pressure jump at t0) is not resolved by the CFL step: start far

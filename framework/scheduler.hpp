@@ -63,6 +63,12 @@ class Stepper {
                       Clock& clock) = 0;
   /// The fields brought to the end state for output (the operators' synchronise()).
   virtual void synchronise() = 0;
+  /// Said just before synchronise() where the scheduler's next call will be run_to with these
+  /// arguments and the clock as it stands: a stepper may start those steps as soon as it has
+  /// taken the fields, so that they run while the output is written. No other call comes in
+  /// between. Ignoring it is always right.
+  virtual void continue_to(double /*target*/, double /*t_stop*/, long /*max_steps*/,
+                           const StepRule& /*rule*/) {}
 };
 
 class Scheduler {
@@ -92,6 +98,9 @@ class Scheduler {
   void synchronise();
   /// The next output time (or t_end).
   double next_target() const;
+  /// Whether the time loop takes another step (t_end and max_steps not reached).
+  bool continues() const;
+  StepRule step_rule() const;
   double series_time(long k) const { return st_.t0 + static_cast<double>(k) * s_.dt_out; }
   SchedulerSettings s_;
   std::vector<Operator*> ops_;

@@ -98,6 +98,11 @@ struct DeviceLayers<Kernel>::Impl {
   Model* d_models = nullptr;
   LayerArrays* d_arrays = nullptr;
   cudaEvent_t start = nullptr, stop = nullptr;
+  // synchronise_then_launch's copies: the scalars into pinned memory too, so that neither
+  // copy waits for the host, and the event after them that take_fields() waits for.
+  LayerScalars* pinned_scalars = nullptr;
+  cudaEvent_t fields_copied = nullptr;
+  bool run_launched = false, fields_pending = false;
   double last_run = 0.0;
   unsigned long long* slots = nullptr;  // the grid executor's reduction slots
   LayerLayout layout = LayerLayout::block;
@@ -109,6 +114,8 @@ struct DeviceLayers<Kernel>::Impl {
   /// The cluster's shape for the method's kernel; without one an automatic layout becomes
   /// one block.
   void find_shape(ode::Method method);
+  /// layer_synchronise launched on every layer, not waited for.
+  void launch_synchronise(bool stale);
 };
 
 namespace {
@@ -204,6 +211,8 @@ DeviceLayers<Kernel>::DeviceLayers(const std::vector<Model>& models, int device,
     d.arrays.push_back(a);
   }
   check(cudaMallocHost(&d.staging, staging_bytes), "cudaMallocHost of the staging buffer");
+  check(cudaMallocHost(&d.pinned_scalars, sizeof(LayerScalars)),
+        "cudaMallocHost of the scalars' staging");
   allocate(d.d_models, models.size(), "cudaMalloc of the models");
   allocate(d.d_arrays, models.size(), "cudaMalloc of the array tables");
   check(
@@ -214,6 +223,7 @@ DeviceLayers<Kernel>::DeviceLayers(const std::vector<Model>& models, int device,
         "copying the array tables");
   check(cudaEventCreate(&d.start), "cudaEventCreate");
   check(cudaEventCreate(&d.stop), "cudaEventCreate");
+  check(cudaEventCreateWithFlags(&d.fields_copied, cudaEventDisableTiming), "cudaEventCreate");
   allocate(d.slots, grid_reduction_slots, "cudaMalloc of the reduction slots");
 }
 
@@ -222,12 +232,16 @@ DeviceLayers<Kernel>::~DeviceLayers() {
   // No throwing from here: a failed free leaves nothing for the caller to do.
   Impl& d = *d_;
   cudaSetDevice(d.device);
+  // Steps launched and never waited for (the output they ran behind threw) end first.
+  cudaDeviceSynchronize();
   for (char* block : d.array_blocks) cudaFree(block);
   for (LayerArrays& a : d.arrays) {
     cudaFree(a.events);
     cudaFree(a.s);
   }
   if (d.staging) cudaFreeHost(d.staging);
+  if (d.pinned_scalars) cudaFreeHost(d.pinned_scalars);
+  if (d.fields_copied) cudaEventDestroy(d.fields_copied);
   cudaFree(d.d_models);
   cudaFree(d.d_arrays);
   cudaFree(d.slots);
@@ -298,8 +312,16 @@ void DeviceLayers<Kernel>::download(int k, LayerArrays& host, bool fields,
 template <class Kernel>
 void DeviceLayers<Kernel>::run_to(ode::Method method, double target, double t_stop, long max_steps,
                                   const StepRule& rule) {
+  launch_run(method, target, t_stop, max_steps, rule);
+  finish_run();
+}
+
+template <class Kernel>
+void DeviceLayers<Kernel>::launch_run(ode::Method method, double target, double t_stop,
+                                      long max_steps, const StepRule& rule) {
   require_device_method(method);
   Impl& d = *d_;
+  if (d.run_launched) throw std::logic_error("launch_run: the last launch was not waited for");
   check(cudaSetDevice(d.device), "cudaSetDevice");
   check(cudaEventRecord(d.start), "cudaEventRecord");
   const int layers = count();
@@ -336,6 +358,15 @@ void DeviceLayers<Kernel>::run_to(ode::Method method, double target, double t_st
   }
   check(cudaGetLastError(), "launching the layer kernel");
   check(cudaEventRecord(d.stop), "cudaEventRecord");
+  d.run_launched = true;
+}
+
+template <class Kernel>
+void DeviceLayers<Kernel>::finish_run() {
+  Impl& d = *d_;
+  if (!d.run_launched) throw std::logic_error("finish_run: no steps were launched");
+  d.run_launched = false;
+  check(cudaSetDevice(d.device), "cudaSetDevice");
   check(cudaEventSynchronize(d.stop), "running the layer kernel");
   float ms = 0.0f;
   check(cudaEventElapsedTime(&ms, d.start, d.stop), "cudaEventElapsedTime");
@@ -343,34 +374,77 @@ void DeviceLayers<Kernel>::run_to(ode::Method method, double target, double t_st
 }
 
 template <class Kernel>
+void DeviceLayers<Kernel>::Impl::launch_synchronise(bool stale) {
+  find_shape(ode::Method::dopri5);  // (a shape found for the run's method stays)
+  if (grid()) {
+    check(cudaMemset(slots, 0, grid_reduction_slots * sizeof(unsigned long long)),
+          "clearing the slots");
+    const long n = models[0].n;
+    check(fma ? detail::launch_synchronise_grid<detail::FusedMultiplyAdd, Kernel>(
+                    models[0], arrays[0], n, slots, stale)
+              : detail::launch_synchronise_grid<detail::NoFusedMultiplyAdd, Kernel>(
+                    models[0], arrays[0], n, slots, stale),
+          "launching the synchronise kernel (cooperative grid)");
+  } else if (cluster()) {
+    check(fma ? detail::launch_synchronise_cluster<detail::FusedMultiplyAdd, Kernel>(
+                    models[0], arrays[0], shape, stale)
+              : detail::launch_synchronise_cluster<detail::NoFusedMultiplyAdd, Kernel>(
+                    models[0], arrays[0], shape, stale),
+          "launching the synchronise kernel (cluster)");
+  } else if (fma) {
+    detail::launch_synchronise<detail::FusedMultiplyAdd, Kernel>(
+        d_models, d_arrays, static_cast<int>(models.size()), stale);
+  } else {
+    detail::launch_synchronise<detail::NoFusedMultiplyAdd, Kernel>(
+        d_models, d_arrays, static_cast<int>(models.size()), stale);
+  }
+  check(cudaGetLastError(), "launching the synchronise kernel");
+}
+
+template <class Kernel>
 void DeviceLayers<Kernel>::synchronise(bool stale) {
   Impl& d = *d_;
   check(cudaSetDevice(d.device), "cudaSetDevice");
-  d.find_shape(ode::Method::dopri5);  // (a shape found for the run's method stays)
-  if (d.grid()) {
-    check(cudaMemset(d.slots, 0, grid_reduction_slots * sizeof(unsigned long long)),
-          "clearing the slots");
-    const long n = d.models[0].n;
-    check(d.fma ? detail::launch_synchronise_grid<detail::FusedMultiplyAdd, Kernel>(
-                      d.models[0], d.arrays[0], n, d.slots, stale)
-                : detail::launch_synchronise_grid<detail::NoFusedMultiplyAdd, Kernel>(
-                      d.models[0], d.arrays[0], n, d.slots, stale),
-          "launching the synchronise kernel (cooperative grid)");
-  } else if (d.cluster()) {
-    check(d.fma ? detail::launch_synchronise_cluster<detail::FusedMultiplyAdd, Kernel>(
-                      d.models[0], d.arrays[0], d.shape, stale)
-                : detail::launch_synchronise_cluster<detail::NoFusedMultiplyAdd, Kernel>(
-                      d.models[0], d.arrays[0], d.shape, stale),
-          "launching the synchronise kernel (cluster)");
-  } else if (d.fma) {
-    detail::launch_synchronise<detail::FusedMultiplyAdd, Kernel>(d.d_models, d.d_arrays, count(),
-                                                                 stale);
-  } else {
-    detail::launch_synchronise<detail::NoFusedMultiplyAdd, Kernel>(d.d_models, d.d_arrays, count(),
-                                                                   stale);
-  }
-  check(cudaGetLastError(), "launching the synchronise kernel");
+  d.launch_synchronise(stale);
   check(cudaDeviceSynchronize(), "synchronising the fields");
+}
+
+template <class Kernel>
+void DeviceLayers<Kernel>::synchronise_then_launch(bool stale, ode::Method method, double target,
+                                                   double t_stop, long max_steps,
+                                                   const StepRule& rule) {
+  Impl& d = *d_;
+  if (count() != 1) throw std::logic_error("synchronise_then_launch: a single layer only");
+  if (d.fields_pending) throw std::logic_error("synchronise_then_launch: fields not taken");
+  check(cudaSetDevice(d.device), "cudaSetDevice");
+  d.launch_synchronise(stale);
+  // The default stream orders the copies after the synchronisation and the steps after them.
+  check(cudaMemcpyAsync(d.pinned_scalars, d.arrays[0].s, sizeof(LayerScalars),
+                        cudaMemcpyDeviceToHost),
+        "copying the scalars back");
+  check(
+      cudaMemcpyAsync(d.staging, d.array_blocks[0],
+                      block_bytes(static_cast<std::size_t>(d.models[0].n)), cudaMemcpyDeviceToHost),
+      "copying the fields back");
+  check(cudaEventRecord(d.fields_copied), "cudaEventRecord");
+  d.fields_pending = true;
+  launch_run(method, target, t_stop, max_steps, rule);
+}
+
+template <class Kernel>
+void DeviceLayers<Kernel>::take_fields(LayerArrays& host) {
+  Impl& d = *d_;
+  if (!d.fields_pending) throw std::logic_error("take_fields: no fields were copied");
+  d.fields_pending = false;
+  check(cudaSetDevice(d.device), "cudaSetDevice");
+  check(cudaEventSynchronize(d.fields_copied), "copying the fields back");
+  *host.s = *d.pinned_scalars;
+  if (host.s->event_count != 0)
+    throw std::logic_error("take_fields: stage changes recorded outside the steps");
+  for_each_block_array(host, static_cast<std::size_t>(d.models[0].n),
+                       [&](auto* h, std::size_t offset, std::size_t bytes) {
+                         std::memcpy(h, d.staging + offset, bytes);
+                       });
 }
 
 template <class Kernel>

@@ -77,11 +77,27 @@ class DeviceLayers {
   /// array.
   void download(int k, LayerArrays& host, bool fields, std::vector<StageEvent>& events);
   /// Every layer's steps up to target (layer_run_to). Throws std::invalid_argument for cvode.
+  /// launch_run() then finish_run().
   void run_to(ode::Method method, double target, double t_stop, long max_steps,
               const StepRule& rule);
+  /// The same steps launched without waiting for them: finish_run() waits, and nothing but
+  /// take_fields() may be asked of the device in between.
+  void launch_run(ode::Method method, double target, double t_stop, long max_steps,
+                  const StepRule& rule);
+  void finish_run();
   /// The fields at the end state for output (layer_synchronise), every layer; `stale`: steps
   /// were taken since the last call.
   void synchronise(bool stale = true);
+  /// A single layer: synchronise(stale), its scalars and fields copied back behind it, and
+  /// then the steps of launch_run(...) launched behind the copy, none waited for: the host
+  /// waits for the copy alone in take_fields() and may write the output while the steps run
+  /// (finish_run() waits for them).
+  void synchronise_then_launch(bool stale, ode::Method method, double target, double t_stop,
+                               long max_steps, const StepRule& rule);
+  /// After synchronise_then_launch: its scalars into *host.s and its fields into host's
+  /// arrays, as download(0, host, true, ...) would bring them (the synchronisation records no
+  /// stage change: a std::logic_error if one came).
+  void take_fields(LayerArrays& host);
   /// Device time of the last run_to, s (CUDA events).
   double last_run_seconds() const;
   /// The blocks and threads per block of the last run_to (0 before): the layout's launch
