@@ -353,14 +353,15 @@ class EngineFor final : public ResidentLayer::Engine {
     double** doubles[] = {&a.acc,        &a.drho,        &a.pr2,           &a.inv_rho2,
                           &a.x0,         &a.v0,          &a.rho0,          &a.rate,
                           &a.near_force, &a.ambient_acc, &a.ambient_power, &a.bubble_t,
-                          &a.K_start,    &a.p_start,     &a.c_start,       &a.p_gas_start};
+                          &a.K_start,    &a.p_start,     &a.c_start,       &a.p_gas_start,
+                          &a.Kdot_before};
     doubles_.resize(std::size(doubles));
     for (std::size_t k = 0; k < std::size(doubles); ++k) {
       doubles_[k].assign(n, 0.0);
       *doubles[k] = doubles_[k].data();
     }
-    int** ints[] = {&a.neighbours, &a.cell,          &a.by_cell, &a.slot, &a.by_x,
-                    &a.entered,    &a.bubble_status, &a.outer,   &a.work};
+    int** ints[] = {&a.neighbours,    &a.cell,  &a.by_cell, &a.slot,    &a.by_x,         &a.entered,
+                    &a.bubble_status, &a.outer, &a.work,    &a.x_place, &a.foam_finished};
     ints_.resize(std::size(ints));
     for (std::size_t k = 0; k < std::size(ints); ++k) {
       const bool work = ints[k] == &a.work;
@@ -383,7 +384,7 @@ class EngineFor final : public ResidentLayer::Engine {
     std::copy(sph_.neighbour_counts(), sph_.neighbour_counts() + n, host_.neighbours);
     const std::vector<char>& entered = gas_.entered_foam();
     for (std::size_t i = 0; i < n; ++i) {
-      host_.by_cell[i] = host_.slot[i] = host_.by_x[i] = static_cast<int>(i);
+      host_.by_cell[i] = host_.slot[i] = host_.by_x[i] = host_.x_place[i] = static_cast<int>(i);
       host_.entered[i] = i < entered.size() ? entered[i] : 0;
     }
     scalars_ = {};
@@ -403,7 +404,10 @@ class EngineFor final : public ResidentLayer::Engine {
     // The position order the cell rates' sort starts from (ties keep it), once there is one.
     const std::vector<std::size_t>& order = gas_.position_order();
     if (!order.empty()) {
-      for (std::size_t k = 0; k < n; ++k) host_.by_x[k] = static_cast<int>(order[k]);
+      for (std::size_t k = 0; k < n; ++k) {
+        host_.by_x[k] = static_cast<int>(order[k]);
+        host_.x_place[order[k]] = static_cast<int>(k);
+      }
       scalars_.by_x_ready = 1;
     }
 #ifdef BUBBLY_HAVE_CUDA

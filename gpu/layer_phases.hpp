@@ -97,11 +97,6 @@ struct LayerScalars {
   /// Whether the last order by (cell, index) was still sorted at the sweep that checked it: 1
   /// from the predictor's phase, lowered to 0 by any item that found its successor out of order.
   int order_kept;
-  /// Whether the last order by x (by_x) still holds at the end positions of a step: lowered
-  /// in the closure's pass of layer_finish_gas by any position whose successor is before it,
-  /// read after its barrier, and back to 1 once every reader has passed the next (0 at the
-  /// start: not yet known, the order's own check is taken).
-  int x_order_kept;
   unsigned long long outer_count;  ///< entries of LayerArrays::outer (0 between sweeps)
   unsigned long long stats[layer_stat_count];
   unsigned long long event_count;
@@ -142,6 +137,11 @@ struct LayerArrays {
   /// undoing that phase where a bubble of it fails (the CPU stops before its hydrodynamics).
   double *K_start, *p_start, *c_start, *p_gas_start;
   int *neighbours, *cell, *by_cell, *slot, *by_x, *entered, *outer;
+  /// Each particle's place in by_x (its inverse), and for the closure's pass, which finishes
+  /// the stage-2 particles in place: whether it finished particle i (1, or 2 where the filter
+  /// started afresh; 0 not) and the filter's value before, should the order prove broken.
+  int *x_place, *foam_finished;
+  double* Kdot_before;
   /// The particle each slot of the per-particle phases takes, -1 for none: n +
   /// layer_work_padding entries (layer_work_order).
   int* work;
@@ -910,79 +910,113 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL double layer_finish_gas(Exec& ex,
   // The filter's weight (an exp and a division) only where there is foam to filter, from the
   // last time read here: the lead writes the new one after the first pass.
   const double t_last = A.s->t_last;
-  // The last order by x is checked against the end positions in this pass (position i and
-  // its successor), where the foam's pass would otherwise check it in a phase of its own.
+  // Where there is an order by x the pass finishes the stage-2 particles itself, their
+  // nearest neighbours taken in that order, and checks it against the end positions
+  // (position k and its successor): where it no longer holds, the order is sorted after the
+  // barrier and those particles take their rates again.
   const bool by_x_checked = A.s->by_x_ready && !M.continuity_rate;
   const auto x_before = [&](int a, int b) { return A.x[a] < A.x[b]; };
-  // The particles in the work order (layer_work_order); the order by x checked at positions.
+  const double rho0 = M.law.medium.tait.rho0;
+  // The cell rate of stage-2 particle i from its neighbours in the order by x at its place k.
+  const auto cell_rate = [&](long i, long k) {
+    const int lo = k > 0 ? A.by_x[k - 1] : static_cast<int>(i);
+    const int hi = k + 1 < n ? A.by_x[k + 1] : static_cast<int>(i);
+    return cell_rate_between(A.K[i], A.x[i], A.v[i], k > 0, A.x[lo], A.v[lo], k + 1 < n, A.x[hi],
+                             A.v[hi], true);
+  };
+  // A stage-2 particle with its rate of K: the filter, then stage 2 -> 3 if it is alone.
+  const auto finish_foam = [&](long i, double rate, double weight) {
+    A.Kdot[i] = filtered_rate(A.Kdot[i], rate, weight, A.entered[i] != 0);
+    A.entered[i] = 0;
+    const double next = neighbour_stage(stage_foam, A.neighbours[i], A.K[i]);
+    if (next != stage_foam) layer_switch_stage(ex, M, A, i, next, t, step, 1);
+  };
+  // The pass's finish of a stage-2 particle, with what the fix-up after a broken order needs
+  // to take it again: the filter's last value and whether it starts afresh.
+  const auto finish_in_pass = [&](long i) {
+    const double rate = cell_rate(i, A.x_place[i]);
+    A.rate[i] = rate;
+    A.Kdot_before[i] = A.Kdot[i];
+    A.foam_finished[i] = A.entered[i] != 0 ? 2 : 1;
+    finish_foam(i, rate, rate_filter_weight(t - t_last, M.rate_window));
+  };
+  // The particles in the work order (layer_work_order). The reduction's first value: 2 where
+  // the order by x broke, 1 where there is foam the pass could not finish (no order yet).
   const MaxPair first = ex.max_pair(order.n, {0.0, 0.0}, [&](long slot) {
-    if (by_x_checked && slot + 1 < n && x_before(A.by_x[slot + 1], A.by_x[slot]))
-      ex.lower(&A.s->x_order_kept, 0);
+    const bool broken = by_x_checked && slot + 1 < n && x_before(A.by_x[slot + 1], A.by_x[slot]);
+    const double order_broke = broken ? 2.0 : 0.0;
     const long i = order.particle(slot);
-    if (i < 0) return MaxPair{0.0, 0.0};
+    if (i < 0) return MaxPair{order_broke, 0.0};
     // The particle's own state, loaded together before the closure and reused after it (the
     // closure changes none of it but K, p, c and p_g): one wait for memory, not one before the
     // closure and more behind its stores for the stage tests and the ring rate.
     const int entered = A.entered[i], neighbours = A.neighbours[i];
     const double stage = A.stage[i], rho = A.rho[i], R = A.R[i], Rdot = A.Rdot[i];
     const double p_last = A.p[i], K_last = A.K[i];
+    if (by_x_checked) A.foam_finished[i] = 0;
     if (entered == 2) A.entered[i] = 1;  // came back at the last step: filter from now
     const ThreeStagePoint q = three_stage_point(M.law, stage, rho, R, p_last, K_last);
     layer_store_closure(ex, A, i, q);
-    if (leaves_bubbles(stage, q.K, M.K_switch)) {
-      layer_switch_stage(ex, M, A, i, stage_foam, t, step, 0);
-      return MaxPair{1.0, 0.0};
+    const bool to_foam = leaves_bubbles(stage, q.K, M.K_switch);
+    if (to_foam) layer_switch_stage(ex, M, A, i, stage_foam, t, step, 0);
+    if (to_foam || stage == stage_foam) {
+      if (!by_x_checked) return MaxPair{1.0, 0.0};
+      finish_in_pass(i);
+      return MaxPair{order_broke, 0.0};
     }
-    if (stage == stage_foam) return MaxPair{1.0, 0.0};
     // A stage-1 particle stays (neighbour_stage changes stages 2 and 3 only); a stage-3 one
     // that meets a neighbour goes to stage 2, where it has no ring rate.
     const double next = neighbour_stage(stage, neighbours, q.K);
     if (next != stage) {
       layer_switch_stage(ex, M, A, i, next, t, step, 1);
       if (next == stage_foam) A.entered[i] = 2;
-      return MaxPair{0.0, 0.0};
+      return MaxPair{order_broke, 0.0};
     }
-    return MaxPair{0.0, ring_rate_at(M, stage, rho, R, Rdot, q.p_gas)};
+    return MaxPair{order_broke, ring_rate_at(M, stage, rho, R, Rdot, q.p_gas)};
   });
   ex.lead([&] { A.s->t_last = t; });  // read at the next step, after this one's barriers
-  if (!(first.a > 0.0)) {
-    ex.lead([&] { A.s->x_order_kept = 1; });  // nobody reads it in this step
-    return first.b;
-  }
-  const double rho0 = M.law.medium.tait.rho0;
+  if (!(first.a > 0.0)) return first.b;
   const double weight = rate_filter_weight(t - t_last, M.rate_window);
-  // A stage-2 particle with its rate of K: the filter, then stage 2 -> 3 if it is alone.
-  auto finish_foam = [&](long i, double rate) {
-    A.Kdot[i] = filtered_rate(A.Kdot[i], rate, weight, A.entered[i] != 0);
-    A.entered[i] = 0;
-    const double next = neighbour_stage(stage_foam, A.neighbours[i], A.K[i]);
-    if (next != stage_foam) layer_switch_stage(ex, M, A, i, next, t, step, 1);
+  // The order's places in it (the inverse of by_x), for the next pass.
+  const auto place = [&] {
+    ex.for_each(n, [&](long k) { A.x_place[A.by_x[k]] = static_cast<int>(k); });
   };
-  auto in_pass = [&](long i) { return A.stage[i] == stage_foam && A.entered[i] != 2; };
-  if (M.continuity_rate) {
-    ex.for_each(n, [&](long i) {
-      if (in_pass(i)) finish_foam(i, continuity_concentration_rate(A.rho[i], A.drho[i], rho0));
+  if (by_x_checked) {
+    // The order broke: sorted again, and every particle the pass finished takes its rate
+    // again, from the filter's value before it (its stage change, if any, did not depend on
+    // the rate). The same arithmetic as a pass in the sorted order.
+    detail::transposition_passes(ex, A.by_x, n, x_before);
+    place();
+    ex.for_each(n, [&](long k) {
+      const int i = A.by_x[k];
+      const int done = A.foam_finished[i];
+      if (done == 0) return;
+      const double rate = cell_rate(i, k);
+      A.rate[i] = rate;
+      A.Kdot[i] = filtered_rate(A.Kdot_before[i], rate, weight, done == 2);
     });
     return first.b;
   }
-  if (!A.s->by_x_ready) {
-    ex.for_each(n, [&](long i) { A.by_x[i] = static_cast<int>(i); });
-    ex.lead([&] { A.s->by_x_ready = 1; });
+  auto in_pass = [&](long i) { return A.stage[i] == stage_foam && A.entered[i] != 2; };
+  if (M.continuity_rate) {
+    ex.for_each(n, [&](long i) {
+      if (in_pass(i))
+        finish_foam(i, continuity_concentration_rate(A.rho[i], A.drho[i], rho0), weight);
+    });
+    return first.b;
   }
-  if (!by_x_checked)
-    detail::transposition_sort(ex, A.by_x, n, x_before);
-  else if (!A.s->x_order_kept)
-    detail::transposition_passes(ex, A.by_x, n, x_before);
+  // The first foam: the order by x from the identity, sorted.
+  ex.for_each(n, [&](long i) { A.by_x[i] = static_cast<int>(i); });
+  ex.lead([&] { A.s->by_x_ready = 1; });
+  detail::transposition_sort(ex, A.by_x, n, x_before);
+  place();
   // The cell rates read the neighbours' x and v, which this pass does not change.
   ex.for_each(n, [&](long k) {
     const int i = A.by_x[k];
     if (!in_pass(i)) return;
-    const int lo = k > 0 ? A.by_x[k - 1] : i, hi = k + 1 < n ? A.by_x[k + 1] : i;
-    A.rate[i] = cell_rate_between(A.K[i], A.x[i], A.v[i], k > 0, A.x[lo], A.v[lo], k + 1 < n,
-                                  A.x[hi], A.v[hi], true);
-    finish_foam(i, A.rate[i]);
+    A.rate[i] = cell_rate(i, k);
+    finish_foam(i, A.rate[i], weight);
   });
-  ex.lead([&] { A.s->x_order_kept = 1; });  // every reader has passed the pass's barrier
   return first.b;
 }
 
