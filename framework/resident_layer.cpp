@@ -61,6 +61,8 @@ struct ResidentLayer::Engine {
   virtual void counters(Sums& out) const = 0;
   /// Tests: entries k and k + 1 of the emulation's order by (cell, index) swapped.
   virtual void break_cell_order(long k) = 0;
+  /// Tests: the emulation's first stage-2 particle in the order by x swapped with the next.
+  virtual void break_position_order() = 0;
   double seconds = 0.0;
   unsigned long long launches = 0;       ///< the device's run_to launches (not the emulation's)
   unsigned long long host_barriers = 0;  ///< the emulation's (gpu::HostExec::barriers)
@@ -252,6 +254,19 @@ class EngineFor final : public ResidentLayer::Engine {
     std::swap(host_.by_cell[k], host_.by_cell[k + 1]);
     host_.slot[host_.by_cell[k]] = static_cast<int>(k);
     host_.slot[host_.by_cell[k + 1]] = static_cast<int>(k + 1);
+  }
+
+  void break_position_order() override {
+    if (where_ != ResidentLayer::Where::host || !started_ || !scalars_.by_x_ready)
+      throw std::logic_error("break_position_order: the host emulation, once it has an order by x");
+    for (long k = 0; k + 1 < model_.n; ++k) {
+      if (host_.stage[host_.by_x[k]] != stage_foam) continue;
+      std::swap(host_.by_x[k], host_.by_x[k + 1]);
+      host_.x_place[host_.by_x[k]] = static_cast<int>(k);
+      host_.x_place[host_.by_x[k + 1]] = static_cast<int>(k + 1);
+      return;
+    }
+    throw std::logic_error("break_position_order: no stage-2 particle");
   }
 
   // --- for an ensemble, whose device holds every member's arrays ---------------------------
@@ -563,6 +578,7 @@ ResidentLayer::CriticalPath ResidentLayer::emulated_critical_path() const {
 
 void ResidentLayer::counters(Sums& out) const { engine_->counters(out); }
 void ResidentLayer::emulate_broken_cell_order(long k) { engine_->break_cell_order(k); }
+void ResidentLayer::emulate_broken_position_order() { engine_->break_position_order(); }
 
 // --- LayerEnsemble ------------------------------------------------------------------------
 

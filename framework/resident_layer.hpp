@@ -67,6 +67,12 @@ class ResidentLayer final : public Stepper {
   /// it and sweeps again (gpu::layer_predict). The host emulation only, after its first run_to
   /// (std::logic_error otherwise).
   void emulate_broken_cell_order(long k);
+  /// Tests: swaps the first stage-2 particle of the emulation's order by x with the next one,
+  /// as if they had changed places, so that the next step's closure pass finds the order
+  /// broken after finishing the foam in it, sorts it and takes the foam's rates again
+  /// (gpu::layer_finish_gas). The host emulation only, once it has an order by x and a stage-2
+  /// particle (std::logic_error otherwise).
+  void emulate_broken_position_order();
   /// The device's blocks and threads per block of the last launch ("gpu_blocks",
   /// "gpu_threads_per_block"; nothing on the host or in an ensemble).
   void counters(Sums& out) const;

@@ -215,6 +215,35 @@ TEST_CASE("resident layer: a broken cell order is sorted and swept again, to the
         plain.resident_layer()->emulated_barriers() + 6);
 }
 
+TEST_CASE("resident layer: a broken order by x is sorted and the foam's rates taken again",
+          "[resident]") {
+  // The closure's pass finishes the stage-2 particles in place, their cell rates from their
+  // neighbours in the last order by x, and checks that order on the way (gpu::layer_finish_gas);
+  // the seed's particles keep it, so the check never fails there. A stage-2 particle swapped
+  // with its successor in the emulation's order stands in for two particles that changed
+  // places: the next pass takes that particle's rate from the wrong neighbours, finds the
+  // order broken, sorts it (one transposition pass and one that finds nothing: 4 barriers),
+  // places the particles (1) and takes the rates again (1). The CPU sorts its order every
+  // step with foam: it is the reference, to the bit.
+  Pair p(seed(5e-4, 7e-4, {"dt_out=1e-6", "bubble.ring_phase=0"}));
+  p.run(2500);
+  REQUIRE(p.emulated.resident_layer() != nullptr);
+  p.emulated.resident_layer()->emulate_broken_position_order();
+  // Compared right after the step that found it: the rate of K is filtered over the steps
+  // that follow, which forget a wrong rate within a few hundred.
+  p.run(2501);
+  CHECK(p.difference() == 0.0);
+  p.run(4000);
+  check_same(p, "L/100, 4000 steps, the order by x broken at step 2500");
+  ParticleSimulation plain(seed(5e-4, 7e-4, {"dt_out=1e-6", "bubble.ring_phase=0"}));
+  plain.emulate_resident_layer();
+  plain.run_quiet(2500);  // the same calls, the order left alone
+  plain.run_quiet(2501);
+  plain.run_quiet(4000);
+  CHECK(p.emulated.resident_layer()->emulated_barriers() ==
+        plain.resident_layer()->emulated_barriers() + 6);
+}
+
 TEST_CASE("resident layer: rk4, hyperbolic law, p_void = zero, Lie splitting, gauge pressure",
           "[resident]") {
   Pair p(
