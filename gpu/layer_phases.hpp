@@ -917,12 +917,18 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL double layer_finish_gas(Exec& ex,
   const bool by_x_checked = A.s->by_x_ready && !M.continuity_rate;
   const auto x_before = [&](int a, int b) { return A.x[a] < A.x[b]; };
   const double rho0 = M.law.medium.tait.rho0;
-  // The cell rate of stage-2 particle i from its neighbours in the order by x at its place k.
-  const auto cell_rate = [&](long i, long k) {
-    const int lo = k > 0 ? A.by_x[k - 1] : static_cast<int>(i);
-    const int hi = k + 1 < n ? A.by_x[k + 1] : static_cast<int>(i);
+  // Stage-2 particle i's neighbours in the order by x at its place k (itself at an end).
+  const auto below = [&](long i, long k) { return k > 0 ? A.by_x[k - 1] : static_cast<int>(i); };
+  const auto above = [&](long i, long k) {
+    return k + 1 < n ? A.by_x[k + 1] : static_cast<int>(i);
+  };
+  // Its cell rate from those neighbours, lo and hi.
+  const auto rate_between = [&](long i, long k, int lo, int hi) {
     return cell_rate_between(A.K[i], A.x[i], A.v[i], k > 0, A.x[lo], A.v[lo], k + 1 < n, A.x[hi],
                              A.v[hi], true);
+  };
+  const auto cell_rate = [&](long i, long k) {
+    return rate_between(i, k, below(i, k), above(i, k));
   };
   // A stage-2 particle with its rate of K: the filter, then stage 2 -> 3 if it is alone.
   const auto finish_foam = [&](long i, double rate, double weight) {
@@ -933,8 +939,8 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL double layer_finish_gas(Exec& ex,
   };
   // The pass's finish of a stage-2 particle, with what the fix-up after a broken order needs
   // to take it again: the filter's last value and whether it starts afresh.
-  const auto finish_in_pass = [&](long i) {
-    const double rate = cell_rate(i, A.x_place[i]);
+  const auto finish_in_pass = [&](long i, long k, int lo, int hi) {
+    const double rate = rate_between(i, k, lo, hi);
     A.rate[i] = rate;
     A.Kdot_before[i] = A.Kdot[i];
     A.foam_finished[i] = A.entered[i] != 0 ? 2 : 1;
@@ -953,6 +959,14 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL double layer_finish_gas(Exec& ex,
     const int entered = A.entered[i], neighbours = A.neighbours[i];
     const double stage = A.stage[i], rho = A.rho[i], R = A.R[i], Rdot = A.Rdot[i];
     const double p_last = A.p[i], K_last = A.K[i];
+    // A stage-2 particle's place in the order by x comes with its state, and its neighbours'
+    // indices are asked for before its closure (an iteration), which their loads pass under.
+    const long k = by_x_checked ? A.x_place[i] : 0;
+    int lo = static_cast<int>(i), hi = static_cast<int>(i);
+    if (by_x_checked && stage == stage_foam) {
+      lo = below(i, k);
+      hi = above(i, k);
+    }
     if (by_x_checked) A.foam_finished[i] = 0;
     if (entered == 2) A.entered[i] = 1;  // came back at the last step: filter from now
     const ThreeStagePoint q = three_stage_point(M.law, stage, rho, R, p_last, K_last);
@@ -961,7 +975,11 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL double layer_finish_gas(Exec& ex,
     if (to_foam) layer_switch_stage(ex, M, A, i, stage_foam, t, step, 0);
     if (to_foam || stage == stage_foam) {
       if (!by_x_checked) return MaxPair{1.0, 0.0};
-      finish_in_pass(i);
+      if (to_foam) {  // not known before its closure
+        lo = below(i, k);
+        hi = above(i, k);
+      }
+      finish_in_pass(i, k, lo, hi);
       return MaxPair{order_broke, 0.0};
     }
     // A stage-1 particle stays (neighbour_stage changes stages 2 and 3 only); a stage-3 one
