@@ -892,14 +892,14 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL bool layer_correct(const LayerArrays& A, long
 /// Returns the bubbles' ring rate at the end state (bubble_ring_rate, the largest over the
 /// stage-1 particles; 0 without the bound), for the next step's bound.
 ///
-/// The CPU takes these as three loops over the particles; here the first pass also finishes
-/// every particle that is not in stage 2 after 1 -> 2 (its stage 3 -> 2 test and its ring rate
-/// read its own state alone), so a step without foam takes one barrier for them all. Only the
-/// stage-2 particles wait for the second pass: their rate of K needs every particle's end
-/// position (the cell between its nearest neighbours), and they are finished in the pass that
-/// computes it. A particle that came back to stage 2 in the first pass is marked (entered = 2)
-/// so that the second does not finish it twice; its filter starts at the next step, as on the
-/// CPU, where it was not in stage 2 when the loop came to it.
+/// The CPU takes these as three loops over the particles; here one pass takes them all, one
+/// barrier a step with or without foam. Each particle's stage 3 -> 2 test and ring rate read
+/// its own state alone; a stage-2 particle's rate of K reads its nearest neighbours' end
+/// positions, final since the corrector's barrier, in the last order by x, which the same pass
+/// checks. Where that order broke (or there is none yet, or the rate is the continuity's), the
+/// stage-2 particles take their rates after the barrier instead. A particle that came back to
+/// stage 2 in the pass is marked (entered = 2) and not finished in it: its filter starts at the
+/// next step, as on the CPU, where it was not in stage 2 when the loop came to it.
 template <class Exec, class Kernel, class Medium>
 BUBBLY_HD BUBBLY_INLINED_IN_KERNEL double layer_finish_gas(Exec& ex,
                                                            const LayerModel<Kernel, Medium>& M,

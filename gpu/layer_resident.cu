@@ -82,6 +82,13 @@ void for_each_block_array(const LayerArrays& h, std::size_t n, Fn&& fn) {
       n, [&](auto f, std::size_t offset, std::size_t bytes) { fn(h.*f, offset, bytes); });
 }
 
+/// A layer's block, copied back into `staging`, spread into host's arrays.
+void spread_block(const char* staging, LayerArrays& host, std::size_t n) {
+  for_each_block_array(host, n, [&](auto* h, std::size_t offset, std::size_t bytes) {
+    std::memcpy(h, staging + offset, bytes);
+  });
+}
+
 }  // namespace
 
 template <class Kernel>
@@ -304,9 +311,7 @@ void DeviceLayers<Kernel>::download(int k, LayerArrays& host, bool fields,
   check(cudaMemcpy(d_->staging, d_->array_blocks.at(static_cast<std::size_t>(k)), block_bytes(n),
                    cudaMemcpyDeviceToHost),
         "copying the fields back");
-  for_each_block_array(host, n, [&](auto* h, std::size_t offset, std::size_t bytes) {
-    std::memcpy(h, d_->staging + offset, bytes);
-  });
+  spread_block(d_->staging, host, n);
 }
 
 template <class Kernel>
@@ -441,10 +446,7 @@ void DeviceLayers<Kernel>::take_fields(LayerArrays& host) {
   *host.s = *d.pinned_scalars;
   if (host.s->event_count != 0)
     throw std::logic_error("take_fields: stage changes recorded outside the steps");
-  for_each_block_array(host, static_cast<std::size_t>(d.models[0].n),
-                       [&](auto* h, std::size_t offset, std::size_t bytes) {
-                         std::memcpy(h, d.staging + offset, bytes);
-                       });
+  spread_block(d.staging, host, static_cast<std::size_t>(d.models[0].n));
 }
 
 template <class Kernel>
