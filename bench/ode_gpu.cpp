@@ -170,6 +170,10 @@ gpu::MeasuredLatency dependent_load(long bytes) {
   return gpu::measure_dependent_load_latency(static_cast<std::size_t>(bytes));
 }
 
+gpu::MeasuredLatency fp64_chain(long op) {
+  return gpu::measure_fp64_chain_latency(static_cast<gpu::Fp64Chain>(op));
+}
+
 }  // namespace
 
 int register_gpu_ode_benchmarks() {
@@ -230,7 +234,16 @@ int register_gpu_ode_benchmarks() {
         ->Iterations(3)
         ->Unit(benchmark::kMicrosecond)
         ->UseManualTime();
-  return count + 7;
+  // The links of a bubble stage's chain of arithmetic, one thread alone (gpu/hardware.hpp).
+  for (int op = 0; op < 6; ++op) {
+    const std::string name = std::string("gpu_limits/fp64_chain/") + gpu::fp64_chain_names[op];
+    benchmark::RegisterBenchmark(name.c_str(), latency, fp64_chain)
+        ->Arg(op)
+        ->Iterations(3)
+        ->Unit(benchmark::kMicrosecond)
+        ->UseManualTime();
+  }
+  return count + 13;
 }
 
 }  // namespace bubbly

@@ -11,6 +11,7 @@
 #include "gpu/cluster_launch.cuh"
 #include "gpu/cuda_error.cuh"
 #include "gpu/hardware.hpp"
+#include "physics/ikw_particle.hpp"
 
 namespace bubbly::gpu {
 
@@ -57,6 +58,42 @@ __global__ void dependent_loads(const std::uint64_t* next, long long* cycles, st
   const long long end = clock64();
   *cycles = end - start;
   *out = k;  // the chain's end, so that it is not optimised away
+}
+
+constexpr int chain_links = 4096;
+
+/// One thread's chain of `op`; a, b keep each link's value in a range where it stays normal.
+template <Fp64Chain op>
+__global__ void fp64_chain(IkwParticleSystem medium, double a, double b, long long* cycles,
+                           double* out) {
+  double x = out[0];  // read at run time, so that nothing folds
+  const double R0 = medium.gas.R0;
+  const long long start = clock64();
+  for (int k = 0; k < chain_links; ++k) {
+    if constexpr (op == Fp64Chain::fma) x = fma(x, a, b);
+    if constexpr (op == Fp64Chain::add) x = x + a;
+    if constexpr (op == Fp64Chain::reciprocal) x = b + 1.0 / x;
+    if constexpr (op == Fp64Chain::sqrt) x = b + sqrt(x);
+    if constexpr (op == Fp64Chain::exp_log) x = b + exp(a * log(x));
+    if constexpr (op == Fp64Chain::bubble_rhs) {
+      // R stays R0 to the bit (1e-40 R'' is far below its last place), but waits for R''.
+      const double y[2] = {fma(x, 1e-40, R0), fma(x, 1e-40, 0.0)};
+      double f[2];
+      medium.rhs(0.0, y, f);
+      x = f[1];
+    }
+  }
+  const long long end = clock64();
+  *cycles = end - start;
+  out[1] = x;  // the chain's end, so that it is not optimised away
+}
+
+template <Fp64Chain op>
+double run_fp64_chain(const IkwParticleSystem& medium, long long* cycles, double* out) {
+  // a, b and the start (out[0], 1.5) hold every chain's values near 1 or 2.
+  const double a = op == Fp64Chain::fma ? 0.5 : op == Fp64Chain::add ? 1e-300 : -0.5;
+  const double b = op == Fp64Chain::fma ? 1.0 : 1.0;
+  return median_seconds(9, [&] { fp64_chain<op><<<1, 1>>>(medium, a, b, cycles, out); });
 }
 
 /// Median of the timings of `repeats` runs of `launch` between CUDA events.
@@ -144,6 +181,47 @@ MeasuredLatency measure_dependent_load_latency(std::size_t bytes, int device) {
   cudaFree(out);
   cudaFree(cycles);
   return {static_cast<double>(c) / load_repeats, s / load_repeats};
+}
+
+MeasuredLatency measure_fp64_chain_latency(Fp64Chain op, int device) {
+  check(cudaSetDevice(device), "cudaSetDevice");
+  IkwParams params;
+  // The seed's medium about R0: the right-hand side takes the series, as a bubble stage does.
+  const IkwParticleSystem medium =
+      IkwParticleSystem::make(params, ikw_initial_density(params)).about(params.R0);
+  long long* cycles = nullptr;
+  double* out = nullptr;
+  check(cudaMalloc(&cycles, sizeof(long long)), "cudaMalloc");
+  check(cudaMalloc(&out, 2 * sizeof(double)), "cudaMalloc");
+  const double start[2] = {1.5, 0.0};
+  check(cudaMemcpy(out, start, sizeof start, cudaMemcpyHostToDevice), "cudaMemcpy");
+  double s = 0.0;
+  switch (op) {
+    case Fp64Chain::fma:
+      s = run_fp64_chain<Fp64Chain::fma>(medium, cycles, out);
+      break;
+    case Fp64Chain::add:
+      s = run_fp64_chain<Fp64Chain::add>(medium, cycles, out);
+      break;
+    case Fp64Chain::reciprocal:
+      s = run_fp64_chain<Fp64Chain::reciprocal>(medium, cycles, out);
+      break;
+    case Fp64Chain::sqrt:
+      s = run_fp64_chain<Fp64Chain::sqrt>(medium, cycles, out);
+      break;
+    case Fp64Chain::exp_log:
+      s = run_fp64_chain<Fp64Chain::exp_log>(medium, cycles, out);
+      break;
+    case Fp64Chain::bubble_rhs:
+      s = run_fp64_chain<Fp64Chain::bubble_rhs>(medium, cycles, out);
+      break;
+  }
+  check(cudaGetLastError(), "fp64_chain");
+  long long c = 0;
+  check(cudaMemcpy(&c, cycles, sizeof c, cudaMemcpyDeviceToHost), "cudaMemcpy");
+  cudaFree(cycles);
+  cudaFree(out);
+  return {static_cast<double>(c) / chain_links, s / chain_links};
 }
 
 MeasuredRate measure_copy_bandwidth(std::size_t bytes, int device) {

@@ -1,8 +1,9 @@
 #pragma once
 // The two ceilings of the roofline in docs/performance.md, measured on the card rather than
 // taken from its data sheet: the FP64 rate of fused multiply-adds and the device-to-device copy
-// bandwidth; and the two latencies that bound a small scene's step from below, whatever its
-// arithmetic: the cluster's barrier and a load that misses L1. Host-only header; no CUDA types.
+// bandwidth; the two latencies that bound a small scene's step from below, whatever its
+// arithmetic: the cluster's barrier and a load that misses L1; and the latencies of the FP64
+// operations its arithmetic chains. Host-only header; no CUDA types.
 #include <cstddef>
 
 namespace bubbly::gpu {
@@ -35,5 +36,22 @@ MeasuredLatency measure_cluster_barrier_latency(int blocks, int device = 0);
 /// phase's first load waits for after a barrier, whose acquire leaves L1 without the other SMs'
 /// writes.
 MeasuredLatency measure_dependent_load_latency(std::size_t bytes, int device = 0);
+
+/// The FP64 operations that a bubble stage's right-hand side chains, each timed as one thread's
+/// chain in which every operation waits for the last one's result: what one step of the chain
+/// costs a latency-bound small scene, whose warps have nothing else to issue.
+enum class Fp64Chain {
+  fma,         ///< x = fma(x, a, b)
+  add,         ///< x = x + a
+  reciprocal,  ///< x = b + 1 / x (the division's IEEE path, less one add)
+  sqrt,        ///< x = b + sqrt(x)
+  exp_log,     ///< x = b + exp(a log x), the power of the closure's gas pressure
+  bubble_rhs,  ///< the seed's IKW right-hand side (R'' at R, R'), R fed back by R'' * 1e-40
+};
+inline constexpr const char* fp64_chain_names[] = {"fma",  "add",     "reciprocal",
+                                                   "sqrt", "exp_log", "bubble_rhs"};
+
+/// SM clock cycles per link of the chain `op`, one thread alone on the card.
+MeasuredLatency measure_fp64_chain_latency(Fp64Chain op, int device = 0);
 
 }  // namespace bubbly::gpu
