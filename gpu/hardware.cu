@@ -96,6 +96,11 @@ double run_fp64_chain(const IkwParticleSystem& medium, long long* cycles, double
   return median_seconds(9, [&] { fp64_chain<op><<<1, 1>>>(medium, a, b, cycles, out); });
 }
 
+__global__ void normal_reciprocals(const double* x, double* r, std::size_t n) {
+  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+  if (i < n) r[i] = normal_reciprocal(x[i]);
+}
+
 /// Median of the timings of `repeats` runs of `launch` between CUDA events.
 template <class Launch>
 double median_seconds(int repeats, Launch launch) {
@@ -222,6 +227,21 @@ MeasuredLatency measure_fp64_chain_latency(Fp64Chain op, int device) {
   cudaFree(cycles);
   cudaFree(out);
   return {static_cast<double>(c) / chain_links, s / chain_links};
+}
+
+void device_normal_reciprocals(const double* x, double* r, std::size_t n, int device) {
+  check(cudaSetDevice(device), "cudaSetDevice");
+  double *dx = nullptr, *dr = nullptr;
+  check(cudaMalloc(&dx, n * sizeof(double)), "cudaMalloc");
+  check(cudaMalloc(&dr, n * sizeof(double)), "cudaMalloc");
+  check(cudaMemcpy(dx, x, n * sizeof(double), cudaMemcpyHostToDevice), "cudaMemcpy");
+  const unsigned threads = 256;
+  const auto blocks = static_cast<unsigned>((n + threads - 1) / threads);
+  normal_reciprocals<<<blocks, threads>>>(dx, dr, n);
+  check(cudaGetLastError(), "normal_reciprocals");
+  check(cudaMemcpy(r, dr, n * sizeof(double), cudaMemcpyDeviceToHost), "cudaMemcpy");
+  cudaFree(dx);
+  cudaFree(dr);
 }
 
 MeasuredRate measure_copy_bandwidth(std::size_t bytes, int device) {

@@ -54,4 +54,8 @@ inline constexpr const char* fp64_chain_names[] = {"fma",  "add",     "reciproca
 /// SM clock cycles per link of the chain `op`, one thread alone on the card.
 MeasuredLatency measure_fp64_chain_latency(Fp64Chain op, int device = 0);
 
+/// normal_reciprocal (physics/host_device.hpp) of each of x[0 ... n) as the device computes it,
+/// into r: for the tests that hold it to the host's division.
+void device_normal_reciprocals(const double* x, double* r, std::size_t n, int device = 0);
+
 }  // namespace bubbly::gpu

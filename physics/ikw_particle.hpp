@@ -146,7 +146,7 @@ struct IkwParticleSystem {
     IkwParticleSystem s = *this;
     if (R > 0.0 && R < INFINITY) {
       s.gas_ref_R = R;
-      s.gas_ref_inv_R = 1.0 / R;
+      s.gas_ref_inv_R = normal_reciprocal(R);
       s.gas_ref_p = p_g_at_R;
       s.gas_ref_reach = gas_series_reach;
     }
@@ -185,9 +185,11 @@ struct IkwParticleSystem {
   /// rhs() has always evaluated them: the same instructions, the same speed.
   template <class GasPressure>
   BUBBLY_HD double acceleration(double R, double Rdot, const GasPressure& gas_pressure_at) const {
-    const double inv_R = 1.0 / R;
+    // R and 1 - K are normal at every admissible state, where alone the right-hand side is
+    // taken (normal_reciprocal: the device then overlaps the two).
+    const double inv_R = normal_reciprocal(R);
     const double one_minus_K = 1.0 - k_coef * R * R * R;
-    const double p = tait.p_ref + tait.B * (tait_power(1.0 / one_minus_K, 0) - 1.0);
+    const double p = tait.p_ref + tait.B * (tait_power(normal_reciprocal(one_minus_K), 0) - 1.0);
     const double p_g = gas_pressure_at(R);
     const double p_B = p_g + wall.p_v - (2.0 * wall.sigma + 4.0 * wall.mu * Rdot) * inv_R;
     return ((p_B - p) * one_minus_K * inv_rho - 1.5 * Rdot * Rdot) * inv_R;
@@ -206,7 +208,8 @@ struct IkwParticleSystem {
     const double one_minus_K = 1.0 - K;
     const double rho_l = rho / one_minus_K;
     const double p = tait_pressure(tait, rho_l);
-    const double c2 = tait.c0 * tait.c0 * tait_power(1.0 / one_minus_K, 1);  // dp/drho_l
+    const double c2 =
+        tait.c0 * tait.c0 * tait_power(normal_reciprocal(one_minus_K), 1);  // dp/drho_l
     const double p_g = folded_gas_pressure(R);
     const double p_B = bubble_wall_pressure(wall, p_g, R, Rdot);
     const double A_over_rho_l = (p_B - p) / rho_l;

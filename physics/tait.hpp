@@ -30,6 +30,17 @@ struct Tait {
 
 /// ratio^k for a small non-negative integer k, by repeated squaring.
 BUBBLY_HD inline double integer_power(double ratio, int k) {
+  // Water's exponent 7 and the 6 of its sound speed and slope, without the loop: on the device
+  // each round of it is a branch on the path of every bubble stage, closure and ring rate. The
+  // same products in the loop's order (1 r = r exactly), so the same bits.
+  if (k == 7) {
+    const double r2 = ratio * ratio, r4 = r2 * r2;
+    return ratio * r2 * r4;
+  }
+  if (k == 6) {
+    const double r2 = ratio * ratio;
+    return r2 * (r2 * r2);
+  }
   double r = 1.0;
   while (k > 0) {
     if (k & 1) r *= ratio;

@@ -156,6 +156,13 @@ struct Dopri5Stepper {
     for (int i = 0; i < N; ++i) e[i] = e1 * k1[i];
     BUBBLY_ROLLED_ON_DEVICE
     for (int s = 0; s < 6; ++s) {
+      // The stage's weights asked for before its right-hand side, whose result they wait for:
+      // on the device the rolled loop reads them from the constant bank by s, and loads placed
+      // after the stage's branches would add their latency to the path to the next stage.
+      double w[5];
+      BUBBLY_UNROLLED
+      for (int m = 0; m < 5; ++m) w[m] = update_weight(s, m);
+      const double we = error_weight(s);
       // Stage 2's state as y + (h a21) k1, as attempt_kept takes it.
       for (int i = 0; i < N; ++i)
         ynew[i] = s == 0 ? y[i] + h * stage_weight(0, 0) * k1[i] : y[i] + h * q[0][i];
@@ -164,11 +171,11 @@ struct Dopri5Stepper {
       if (s_status != Status::ok) return {s_status, 0.0};
       for (int i = 0; i < N; ++i) {
         k7[i] = f[i];
-        if (s > 0) e[i] += error_weight(s) * f[i];
+        if (s > 0) e[i] += we * f[i];
       }
       BUBBLY_UNROLLED
       for (int m = 0; m < 5; ++m)
-        for (int i = 0; i < N; ++i) q[m][i] = q[m + 1][i] + update_weight(s, m) * f[i];
+        for (int i = 0; i < N; ++i) q[m][i] = q[m + 1][i] + w[m] * f[i];
     }
     if (!estimate_error) return {Status::ok, 0.0};
     for (int i = 0; i < N; ++i) e[i] = h * e[i];

@@ -7,14 +7,18 @@
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <iostream>
+#include <random>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "gpu/device.hpp"
+#include "gpu/hardware.hpp"
 #include "gpu/ode_batch.hpp"
 #include "physics/gas_laws.hpp"
 #include "physics/ikw_particle.hpp"
@@ -132,6 +136,60 @@ Difference difference(const Run& a, const Run& b, const std::vector<long>& skip 
 ode::Tolerances<2> tolerances(double rtol) { return {rtol, {rtol * params.R0, rtol}}; }
 
 }  // namespace
+
+TEST_CASE("gpu: the device's reciprocal of a normal number is the host's division, to the bit",
+          "[gpu][ode]") {
+  require_device();
+  // normal_reciprocal (physics/host_device.hpp) leaves out the division's range test and slow
+  // path; what it keeps must round as IEEE 754 division does (the host's, the reference), for
+  // every normal x with a normal reciprocal: each mantissa pattern that stresses the last place
+  // at exponents across the range, 1e7 random doubles over it, and the radii and 1 - K of the
+  // bubbles.
+  std::vector<double> x;
+  const double mantissas[] = {1.0,
+                              1.0 + 0x1p-52,
+                              2.0 - 0x1p-52,
+                              1.5,
+                              1.5 - 0x1p-52,
+                              1.0 + 0x1p-26,
+                              1.0 + 0x1p-26 + 0x1p-52,
+                              1.9999999,
+                              1.3333333333333333,
+                              1.1428571428571428,
+                              1.6180339887498949};
+  for (int e = -1021; e <= 1021; e += 3)
+    for (const double m : mantissas) {
+      x.push_back(std::ldexp(m, e));
+      x.push_back(-std::ldexp(m, e));
+    }
+  std::mt19937_64 random(20261225);
+  std::uniform_int_distribution<std::uint64_t> mantissa(0, (std::uint64_t{1} << 52) - 1);
+  std::uniform_int_distribution<std::uint64_t> exponent(2, 2044);  // 2^-1021 ... 2^1021
+  for (int k = 0; k < 10000000; ++k) {
+    const std::uint64_t bits =
+        (exponent(random) << 52) | mantissa(random) | (k % 2 == 0 ? 0 : std::uint64_t{1} << 63);
+    double v;
+    std::memcpy(&v, &bits, sizeof v);
+    x.push_back(v);
+  }
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int k = 0; k < 1000000; ++k) {
+    x.push_back(1e-8 * std::pow(1e6, unit(random)));  // radii, 10 nm ... 1 cm
+    x.push_back(1.0 - unit(random));                  // 1 - K in (0, 1]
+  }
+  std::vector<double> r(x.size());
+  gpu::device_normal_reciprocals(x.data(), r.data(), x.size());
+  std::size_t differ = 0, first = x.size();
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    const double want = 1.0 / x[k];
+    if (std::memcmp(&want, &r[k], sizeof want) != 0) {
+      ++differ;
+      if (first == x.size()) first = k;
+    }
+  }
+  INFO("values: " << x.size() << ", first that differs: " << (first < x.size() ? x[first] : 0.0));
+  CHECK(differ == 0);
+}
 
 TEST_CASE("gpu: cvode is refused on the device, the header-only methods accepted", "[gpu][ode]") {
   // No device needed: the check comes before any CUDA call.

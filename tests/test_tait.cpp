@@ -26,6 +26,24 @@ TEST_CASE("Tait pressure, density and sound speed", "[eos]") {
   }
 }
 
+TEST_CASE("integer powers: the straight forms of 6 and 7 are the squarings' bits", "[eos]") {
+  // integer_power takes k = 6 and 7 without its loop; the products must be the loop's, in its
+  // order (written out here as the squaring algorithm runs them), and agree with std::pow (the
+  // closed form) to rounding, for every k the Tait law takes as integer (1 ... 16).
+  const auto squarings = [](double x, int k) {
+    double r = 1.0;
+    for (; k > 0; k >>= 1, x *= x)
+      if (k & 1) r *= x;
+    return r;
+  };
+  for (const double x : {0.97, 1.0, 1.0065820919, 1.1, 0.5, 3.0, 1.0 + 1e-12}) {
+    for (int k = 0; k <= 16; ++k) {
+      CHECK(integer_power(x, k) == squarings(x, k));
+      CHECK(integer_power(x, k) == Approx(std::pow(x, k)).epsilon(1e-15));
+    }
+  }
+}
+
 TEST_CASE("the liquid at a pressure: density and sound speed in one log and one exp", "[eos]") {
   // tait_liquid_at_pressure against the inverse of the law (tait_density, a pow) and the sound
   // speed at that density (tait_sound_speed, an integer power): the same closed form of
