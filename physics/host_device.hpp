@@ -45,21 +45,26 @@
 
 namespace bubbly {
 
-/// 1 / x, correctly rounded, for x finite and normal with a normal reciprocal (|x| in
-/// [2^-1022, 2^1022]); the caller guarantees the range (a bubble's radius, 1 - K at an
-/// admissible state). On the host, the division. On the device, the division's own fast path
-/// without its test for the range and the branch to its slow path: the hardware's approximation
-/// (about 23 bits), one Newton step with the cubic term (r1 within an ulp of 1/x), and one with
-/// the exact residual 1 - x r1, whose fused correction rounds to the nearest double (Markstein,
-/// IBM J. Res. Dev. 34 (1990) 111; J.-M. Muller et al., Handbook of Floating-Point Arithmetic,
-/// 2nd ed., 2018, section 4.7). The device's divisions are each a region of their own that the
-/// compiler does not overlap with the next, so a right-hand side with two of them waited for
-/// both in turn (docs/gpu-tuning-log.md); tests/test_gpu_ode.cpp holds this to the division's
-/// bits.
+/// 1 / x, correctly rounded, for x finite with |x| in [2^-1022, 2^1022) (its reciprocal
+/// normal); the caller guarantees the range (a bubble's radius, 1 - K at an admissible state).
+/// On the host, the division. On the device, the fast path of the division as nvcc compiles it
+/// for sm_90, without its test of the range and the branch to its slow path: the hardware's
+/// approximation (about 23 bits) with the fast path's own low word, one Newton step with the
+/// cubic term, and one with the residual 1 - x r1, whose fused correction rounds to nearest
+/// (P. Markstein, IBM J. Res. Dev. 34 (1990) 111; J.-M. Muller et al., Handbook of
+/// Floating-Point Arithmetic, 2nd ed., 2018, ch. 4). The device's divisions are each a region
+/// of their own that the compiler does not overlap with the next, so a right-hand side with two
+/// of them waited for both in turn (docs/gpu-tuning-log.md). tests/test_gpu_ode.cpp holds it
+/// to the host's division, to the bit, over the range (on an H200, 5e7 random doubles of every
+/// exponent: each one below 2^1022 agreed; above it, where 1/x is subnormal, none did).
 BUBBLY_HD inline double normal_reciprocal(double x) {
 #if defined(__CUDA_ARCH__)
   double r0;
   asm("rcp.approx.ftz.f64 %0, %1;" : "=d"(r0) : "d"(x));
+  // The fast path's own start: the approximation's high word, and for the low word x's high
+  // word offset by 0x300402. With a zero low word instead, one mantissa pattern at every
+  // exponent rounded the other way (the device test's patterns, on an H200).
+  r0 = __hiloint2double(__double2hiint(r0), __double2hiint(x) + 0x300402);
   double e = __fma_rn(-x, r0, 1.0);
   e = __fma_rn(e, e, e);
   const double r1 = __fma_rn(r0, e, r0);

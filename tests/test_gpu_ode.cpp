@@ -142,9 +142,9 @@ TEST_CASE("gpu: the device's reciprocal of a normal number is the host's divisio
   require_device();
   // normal_reciprocal (physics/host_device.hpp) leaves out the division's range test and slow
   // path; what it keeps must round as IEEE 754 division does (the host's, the reference), for
-  // every normal x with a normal reciprocal: each mantissa pattern that stresses the last place
-  // at exponents across the range, 1e7 random doubles over it, and the radii and 1 - K of the
-  // bubbles.
+  // every x of its range, |x| in [2^-1022, 2^1022): mantissa patterns that stress the last
+  // place at exponents across the range, 1e7 random doubles over it, and the radii and 1 - K
+  // of the bubbles.
   std::vector<double> x;
   const double mantissas[] = {1.0,
                               1.0 + 0x1p-52,
