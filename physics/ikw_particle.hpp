@@ -156,6 +156,16 @@ struct IkwParticleSystem {
   /// p_g at radius R (polytropic_gas_pressure) with the folded constants: about the reference
   /// by the series where it holds (within gas_ref_reach), else by the power.
   BUBBLY_HD double folded_gas_pressure(double R) const {
+    const double series = series_gas_pressure(R);
+    if (!series_holds(R)) return power_gas_pressure(R);
+    return series;
+  }
+  /// Whether R is within the series' reach of the reference (none without one).
+  BUBBLY_HD bool series_holds(double R) const {
+    return std::fabs((R - gas_ref_R) * gas_ref_inv_R) <= gas_ref_reach;
+  }
+  /// The series about the reference, wherever R is (folded_gas_pressure where it holds).
+  BUBBLY_HD double series_gas_pressure(double R) const {
     const double u = (R - gas_ref_R) * gas_ref_inv_R;
     // Estrin's scheme: four products deep where Horner's rule is eight (the stage waits for it).
     // The series is taken before its reach is tested, and the power only where it fails: the
@@ -166,18 +176,20 @@ struct IkwParticleSystem {
     const double u2 = u * u, u4 = u2 * u2;
     const double sum = (c[0] + c[1] * u + (c[2] + c[3] * u) * u2) +
                        (c[4] + c[5] * u + (c[6] + c[7] * u) * u2) * u4;
-    const double series = gas_ref_p * (1.0 + u * sum);
-    if (!(std::fabs(u) <= gas_ref_reach)) return power_gas_pressure(R);
-    return series;
+    return gas_ref_p * (1.0 + u * sum);
   }
   /// p_g by the power. exp(log) rather than pow: 8% less time per step in bench ode, 1e-15
   /// relative difference; on the GPU pow is a call of its own (the accurate pow).
   BUBBLY_HD double power_gas_pressure(double R) const {
     return gas_coef * std::exp(gas_exponent * std::log(R));
   }
-  struct FoldedGasPressure {
+  struct SeriesGasPressure {
     const IkwParticleSystem* s;
-    BUBBLY_HD double operator()(double R) const { return s->folded_gas_pressure(R); }
+    BUBBLY_HD double operator()(double R) const { return s->series_gas_pressure(R); }
+  };
+  struct PowerGasPressure {
+    const IkwParticleSystem* s;
+    BUBBLY_HD double operator()(double R) const { return s->power_gas_pressure(R); }
   };
 
   /// R'' for the gas pressure gas_pressure_at(R) (the gas laws of physics/gas_law.hpp change
@@ -197,7 +209,11 @@ struct IkwParticleSystem {
 
   BUBBLY_HD void rhs(double, const double* y, double* f) const {
     const double R = y[0], Rdot = y[1];
-    const double a = acceleration(R, Rdot, FoldedGasPressure{this});
+    // R'' with the series, one stretch of code with no branch in it (the device overlaps its
+    // parts); where the series does not hold, R'' again with the power: folded_gas_pressure's
+    // choice, made after the arithmetic rather than in its middle. The same bits either way.
+    double a = acceleration(R, Rdot, SeriesGasPressure{this});
+    if (!series_holds(R)) a = acceleration(R, Rdot, PowerGasPressure{this});
     f[0] = Rdot;
     f[1] = a;
   }
