@@ -101,6 +101,11 @@ __global__ void normal_reciprocals(const double* x, double* r, std::size_t n) {
   if (i < n) r[i] = normal_reciprocal(x[i]);
 }
 
+__global__ void normal_quotients(const double* a, const double* b, double* q, std::size_t n) {
+  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+  if (i < n) q[i] = normal_quotient(a[i], b[i]);
+}
+
 /// Median of the timings of `repeats` runs of `launch` between CUDA events.
 template <class Launch>
 double median_seconds(int repeats, Launch launch) {
@@ -242,6 +247,25 @@ void device_normal_reciprocals(const double* x, double* r, std::size_t n, int de
   check(cudaMemcpy(r, dr, n * sizeof(double), cudaMemcpyDeviceToHost), "cudaMemcpy");
   cudaFree(dx);
   cudaFree(dr);
+}
+
+void device_normal_quotients(const double* a, const double* b, double* q, std::size_t n,
+                             int device) {
+  check(cudaSetDevice(device), "cudaSetDevice");
+  double *da = nullptr, *db = nullptr, *dq = nullptr;
+  check(cudaMalloc(&da, n * sizeof(double)), "cudaMalloc");
+  check(cudaMalloc(&db, n * sizeof(double)), "cudaMalloc");
+  check(cudaMalloc(&dq, n * sizeof(double)), "cudaMalloc");
+  check(cudaMemcpy(da, a, n * sizeof(double), cudaMemcpyHostToDevice), "cudaMemcpy");
+  check(cudaMemcpy(db, b, n * sizeof(double), cudaMemcpyHostToDevice), "cudaMemcpy");
+  const unsigned threads = 256;
+  const auto blocks = static_cast<unsigned>((n + threads - 1) / threads);
+  normal_quotients<<<blocks, threads>>>(da, db, dq, n);
+  check(cudaGetLastError(), "normal_quotients");
+  check(cudaMemcpy(q, dq, n * sizeof(double), cudaMemcpyDeviceToHost), "cudaMemcpy");
+  cudaFree(da);
+  cudaFree(db);
+  cudaFree(dq);
 }
 
 MeasuredRate measure_copy_bandwidth(std::size_t bytes, int device) {

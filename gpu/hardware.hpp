@@ -58,4 +58,8 @@ MeasuredLatency measure_fp64_chain_latency(Fp64Chain op, int device = 0);
 /// into r: for the tests that hold it to the host's division.
 void device_normal_reciprocals(const double* x, double* r, std::size_t n, int device = 0);
 
+/// normal_quotient(a[k], b[k]) for k < n as the device computes it, into q.
+void device_normal_quotients(const double* a, const double* b, double* q, std::size_t n,
+                             int device = 0);
+
 }  // namespace bubbly::gpu

@@ -74,4 +74,28 @@ BUBBLY_HD inline double normal_reciprocal(double x) {
 #endif
 }
 
+/// a / b, correctly rounded, for a = 0 or |a| in [2^-500, 2^500], and |b| in [2^-500, 2^500]
+/// (the quotient normal), which the callers' values lie well within (densities, radii,
+/// pressures, sound speeds, steps); on the host, the division. On the device, the division's
+/// fast path as nvcc compiles it for sm_90 without its range tests and slow path (the
+/// reciprocal of b as normal_reciprocal takes it, from the start nvcc's division takes, low
+/// word 1; the quotient; one correction by the exact residual a - q b): what normal_reciprocal
+/// does for 1 / x, for the divisions on a device phase's path. tests/test_gpu_ode.cpp holds
+/// it to the host's division, to the bit, over the range.
+BUBBLY_HD inline double normal_quotient(double a, double b) {
+#if defined(__CUDA_ARCH__)
+  double r0;
+  asm("rcp.approx.ftz.f64 %0, %1;" : "=d"(r0) : "d"(b));
+  r0 = __hiloint2double(__double2hiint(r0), 1);
+  double e = __fma_rn(r0, -b, 1.0);
+  e = __fma_rn(e, e, e);
+  const double r1 = __fma_rn(r0, e, r0);
+  const double r2 = __fma_rn(r1, __fma_rn(r1, -b, 1.0), r1);
+  const double q0 = __dmul_rn(a, r2);
+  return __fma_rn(r2, __fma_rn(q0, -b, a), q0);
+#else
+  return a / b;
+#endif
+}
+
 }  // namespace bubbly

@@ -112,10 +112,11 @@ struct IkwParticleSystem {
   /// (make() costs two powers; this, none), for a batch rebuilt every step.
   BUBBLY_HD IkwParticleSystem at_density(double rho_new) const {
     IkwParticleSystem s = *this;
-    s.k_coef = k_coef * (rho_new / rho);
+    // A density, normal (normal_quotient: the three overlap on the device).
+    s.k_coef = k_coef * normal_quotient(rho_new, rho);
     s.rho = rho_new;
-    s.inv_rho = 1.0 / rho_new;
-    s.rho_ratio = rho_new / tait.rho0;
+    s.inv_rho = normal_reciprocal(rho_new);
+    s.rho_ratio = normal_quotient(rho_new, tait.rho0);
     return s;
   }
 

@@ -59,12 +59,12 @@ BUBBLY_HD inline double tait_ratio_power(const Tait& t, double ratio, int extra 
 
 /// Liquid pressure p(rho_l), Pa.
 BUBBLY_HD inline double tait_pressure(const Tait& t, double rho_l) {
-  return t.p_ref + t.B * (tait_ratio_power(t, rho_l / t.rho0) - 1.0);
+  return t.p_ref + t.B * (tait_ratio_power(t, normal_quotient(rho_l, t.rho0)) - 1.0);
 }
 
 /// Liquid sound speed c_l = sqrt(dp/drho_l) = c0 (rho_l/rho0)^((n-1)/2), m/s.
 BUBBLY_HD inline double tait_sound_speed(const Tait& t, double rho_l) {
-  return t.c0 * std::sqrt(tait_ratio_power(t, rho_l / t.rho0, 1));
+  return t.c0 * std::sqrt(tait_ratio_power(t, normal_quotient(rho_l, t.rho0), 1));
 }
 
 /// Pressure and sound speed together, sharing the one power: p = p_ref + B (r^n - 1),
@@ -77,7 +77,7 @@ struct TaitState {
 /// vectorise. N = 0 takes t.n at run time.
 template <int N>
 BUBBLY_HD inline TaitState tait_state_fixed(const Tait& t, double rho_l) {
-  const double ratio = rho_l / t.rho0;
+  const double ratio = normal_quotient(rho_l, t.rho0);  // a liquid's density, normal
   double r_n1 = 1.0;
   if constexpr (N > 0) {
     for (int k = 0; k < N - 1; ++k) r_n1 *= ratio;

@@ -204,9 +204,10 @@ BUBBLY_HD inline ThreeStagePoint three_stage_point(const ThreeStageLaw<Medium>& 
     // The IKW closure with R held (model.md §2): K, rho_l and p algebraic in (rho, R).
     const Medium sys = law.medium.at_density(rho);
     const double K = sys.concentration(R);
-    const TaitState l = tait_state(t, rho / (1.0 - K));
+    // normal_quotient: the closure's divisions overlap on the device (physics/host_device.hpp).
+    const TaitState l = tait_state(t, normal_quotient(rho, 1.0 - K));
     // The frozen sound speed, the fastest signal (model.md §7).
-    return {K, l.p, l.c / (1.0 - K), sys.gas_pressure(R)};
+    return {K, l.p, normal_quotient(l.c, 1.0 - K), sys.gas_pressure(R)};
   }
   if (stage == stage_foam && law.p_void == VoidPressure::gas) {
     // Model (1) with the particle's own gas: gas and liquid in equilibrium at one pressure,

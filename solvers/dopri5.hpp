@@ -234,10 +234,12 @@ struct Dopri5Stepper {
     // One log and one exp instead of two pow calls: the controller runs once per step, and the
     // whole RHS of a bubble costs about as much as a pow.
     const double log_err = std::log(max(err, 1e-300));
-    double fac = std::exp(expo * log_err - beta * log_err_old) / safe;
+    // err is finite and at least 1e-300 here, so fac lies within about [1e-52, 1e52], and h is
+    // a step: normal_quotient's range (the two divisions then overlap on the device).
+    double fac = normal_quotient(std::exp(expo * log_err - beta * log_err_old), safe);
     fac = max(1.0 / fac_max, min(1.0 / fac_min, fac));
     log_err_old = max(log_err, -9.210340371976184);
-    const double h_new = h / fac;
+    const double h_new = normal_quotient(h, fac);
     return after_reject ? min(h_new, h) : h_new;
   }
 

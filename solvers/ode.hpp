@@ -138,7 +138,8 @@ BUBBLY_HD double error_norm(const double* err, const double* y0, const double* y
   double s = 0.0;
   for (int k = 0; k < N; ++k) {
     const double sc = tol.atol[k] + tol.rtol * max(std::fabs(y0[k]), std::fabs(y1[k]));
-    const double e = err[k] / sc;
+    // err_k is 0 or of the order of a step's error, sc >= atol_k > 0: normal_quotient's range.
+    const double e = normal_quotient(err[k], sc);
     s += e * e;
   }
   return std::sqrt(s / N);

@@ -191,6 +191,61 @@ TEST_CASE("gpu: the device's reciprocal of a normal number is the host's divisio
   CHECK(differ == 0);
 }
 
+TEST_CASE("gpu: the device's quotient of normal numbers is the host's division, to the bit",
+          "[gpu][ode]") {
+  require_device();
+  // normal_quotient (physics/host_device.hpp), the division's fast path without its range
+  // tests, over its range: a = 0 or |a| and |b| in [2^-500, 2^500]. Random pairs of every
+  // exponent and sign there; quotients near 1 (a and b a few units apart, where the last place
+  // is a tie to break); powers of 2; and the pairs of the callers (densities over 1 - K and
+  // over rho0, sound speeds over 1 - K, errors over their scales, steps over factors).
+  std::vector<double> a, b;
+  std::mt19937_64 random(20261226);
+  std::uniform_int_distribution<std::uint64_t> mantissa(0, (std::uint64_t{1} << 52) - 1);
+  std::uniform_int_distribution<int> exponent(-500, 499);
+  const auto draw = [&] {
+    const std::uint64_t bits = mantissa(random) | (std::uint64_t{1023} << 52);
+    double m;
+    std::memcpy(&m, &bits, sizeof m);
+    return std::ldexp(random() % 2 ? m : -m, exponent(random));
+  };
+  for (int k = 0; k < 8000000; ++k) {
+    a.push_back(draw());
+    b.push_back(draw());
+  }
+  for (int k = 0; k < 1000000; ++k) {
+    const double x = draw();
+    a.push_back(std::nextafter(x, random() % 2 ? INFINITY : -INFINITY));
+    b.push_back(k % 3 == 0 ? x : std::nextafter(x, random() % 2 ? INFINITY : -INFINITY));
+  }
+  for (int e = -500; e <= 500; ++e) {
+    a.push_back(std::ldexp(1.0, e));
+    b.push_back(3.0);
+    a.push_back(0.0);
+    b.push_back(std::ldexp(1.5, e));
+  }
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int k = 0; k < 1000000; ++k) {
+    a.push_back(1000.0 + 20.0 * unit(random));
+    b.push_back(1.0 - 0.3 * unit(random));
+    a.push_back(1e-12 * std::pow(1e8, unit(random)));
+    b.push_back(0.2 + 9.8 * unit(random));
+  }
+  std::vector<double> q(a.size());
+  gpu::device_normal_quotients(a.data(), b.data(), q.data(), a.size());
+  std::size_t differ = 0, first = a.size();
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    const double want = a[k] / b[k];
+    if (std::memcmp(&want, &q[k], sizeof want) != 0) {
+      ++differ;
+      if (first == a.size()) first = k;
+    }
+  }
+  INFO("pairs: " << a.size() << ", first that differs: " << (first < a.size() ? a[first] : 0.0)
+                 << " / " << (first < a.size() ? b[first] : 0.0));
+  CHECK(differ == 0);
+}
+
 TEST_CASE("gpu: cvode is refused on the device, the header-only methods accepted", "[gpu][ode]") {
   // No device needed: the check comes before any CUDA call.
   CHECK_THROWS_AS(gpu::require_device_method(Method::cvode), std::invalid_argument);
