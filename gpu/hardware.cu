@@ -92,18 +92,14 @@ template <Fp64Chain op>
 double run_fp64_chain(const IkwParticleSystem& medium, long long* cycles, double* out) {
   // a, b and the start (out[0], 1.5) hold every chain's values near 1 or 2.
   const double a = op == Fp64Chain::fma ? 0.5 : op == Fp64Chain::add ? 1e-300 : -0.5;
-  const double b = op == Fp64Chain::fma ? 1.0 : 1.0;
+  const double b = 1.0;
   return median_seconds(9, [&] { fp64_chain<op><<<1, 1>>>(medium, a, b, cycles, out); });
 }
 
-__global__ void normal_reciprocals(const double* x, double* r, std::size_t n) {
+/// normal_quotient(a[i], b[i]), or normal_reciprocal(b[i]) where a is null.
+__global__ void normal_divisions(const double* a, const double* b, double* q, std::size_t n) {
   const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
-  if (i < n) r[i] = normal_reciprocal(x[i]);
-}
-
-__global__ void normal_quotients(const double* a, const double* b, double* q, std::size_t n) {
-  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
-  if (i < n) q[i] = normal_quotient(a[i], b[i]);
+  if (i < n) q[i] = a ? normal_quotient(a[i], b[i]) : normal_reciprocal(b[i]);
 }
 
 /// Median of the timings of `repeats` runs of `launch` between CUDA events.
@@ -234,38 +230,37 @@ MeasuredLatency measure_fp64_chain_latency(Fp64Chain op, int device) {
   return {static_cast<double>(c) / chain_links, s / chain_links};
 }
 
-void device_normal_reciprocals(const double* x, double* r, std::size_t n, int device) {
+namespace {
+
+/// The device's normal_divisions of host arrays a (or none) and b into q.
+void device_divisions(const double* a, const double* b, double* q, std::size_t n, int device) {
   check(cudaSetDevice(device), "cudaSetDevice");
-  double *dx = nullptr, *dr = nullptr;
-  check(cudaMalloc(&dx, n * sizeof(double)), "cudaMalloc");
-  check(cudaMalloc(&dr, n * sizeof(double)), "cudaMalloc");
-  check(cudaMemcpy(dx, x, n * sizeof(double), cudaMemcpyHostToDevice), "cudaMemcpy");
+  const std::size_t bytes = n * sizeof(double);
+  double *da = nullptr, *db = nullptr, *dq = nullptr;
+  if (a) check(cudaMalloc(&da, bytes), "cudaMalloc");
+  check(cudaMalloc(&db, bytes), "cudaMalloc");
+  check(cudaMalloc(&dq, bytes), "cudaMalloc");
+  if (a) check(cudaMemcpy(da, a, bytes, cudaMemcpyHostToDevice), "cudaMemcpy");
+  check(cudaMemcpy(db, b, bytes, cudaMemcpyHostToDevice), "cudaMemcpy");
   const unsigned threads = 256;
   const auto blocks = static_cast<unsigned>((n + threads - 1) / threads);
-  normal_reciprocals<<<blocks, threads>>>(dx, dr, n);
-  check(cudaGetLastError(), "normal_reciprocals");
-  check(cudaMemcpy(r, dr, n * sizeof(double), cudaMemcpyDeviceToHost), "cudaMemcpy");
-  cudaFree(dx);
-  cudaFree(dr);
+  normal_divisions<<<blocks, threads>>>(da, db, dq, n);
+  check(cudaGetLastError(), "normal_divisions");
+  check(cudaMemcpy(q, dq, bytes, cudaMemcpyDeviceToHost), "cudaMemcpy");
+  cudaFree(da);
+  cudaFree(db);
+  cudaFree(dq);
+}
+
+}  // namespace
+
+void device_normal_reciprocals(const double* x, double* r, std::size_t n, int device) {
+  device_divisions(nullptr, x, r, n, device);
 }
 
 void device_normal_quotients(const double* a, const double* b, double* q, std::size_t n,
                              int device) {
-  check(cudaSetDevice(device), "cudaSetDevice");
-  double *da = nullptr, *db = nullptr, *dq = nullptr;
-  check(cudaMalloc(&da, n * sizeof(double)), "cudaMalloc");
-  check(cudaMalloc(&db, n * sizeof(double)), "cudaMalloc");
-  check(cudaMalloc(&dq, n * sizeof(double)), "cudaMalloc");
-  check(cudaMemcpy(da, a, n * sizeof(double), cudaMemcpyHostToDevice), "cudaMemcpy");
-  check(cudaMemcpy(db, b, n * sizeof(double), cudaMemcpyHostToDevice), "cudaMemcpy");
-  const unsigned threads = 256;
-  const auto blocks = static_cast<unsigned>((n + threads - 1) / threads);
-  normal_quotients<<<blocks, threads>>>(da, db, dq, n);
-  check(cudaGetLastError(), "normal_quotients");
-  check(cudaMemcpy(q, dq, n * sizeof(double), cudaMemcpyDeviceToHost), "cudaMemcpy");
-  cudaFree(da);
-  cudaFree(db);
-  cudaFree(dq);
+  device_divisions(a, b, q, n, device);
 }
 
 MeasuredRate measure_copy_bandwidth(std::size_t bytes, int device) {

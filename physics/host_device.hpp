@@ -45,6 +45,25 @@
 
 namespace bubbly {
 
+#if defined(__CUDA_ARCH__)
+namespace detail {
+/// The device's 1 / x from the hardware's approximation (its high word) with `low_word` for the
+/// start's low word, one Newton step with the cubic term (r1 within an ulp), and one with the
+/// exact residual 1 - x r1, whose fused correction rounds to nearest. The start's low word is
+/// the one nvcc's own fast path takes: its last places decide ties (normal_reciprocal,
+/// normal_quotient).
+__device__ inline double reciprocal_from_start(double x, int low_word) {
+  double r0;
+  asm("rcp.approx.ftz.f64 %0, %1;" : "=d"(r0) : "d"(x));
+  r0 = __hiloint2double(__double2hiint(r0), low_word);
+  double e = __fma_rn(-x, r0, 1.0);
+  e = __fma_rn(e, e, e);
+  const double r1 = __fma_rn(r0, e, r0);
+  return __fma_rn(r1, __fma_rn(-x, r1, 1.0), r1);
+}
+}  // namespace detail
+#endif
+
 /// 1 / x, correctly rounded, for x finite with |x| in [2^-1022, 2^1022) (its reciprocal
 /// normal); the caller guarantees the range (a bubble's radius, 1 - K at an admissible state).
 /// On the host, the division. On the device, the fast path of the division as nvcc compiles it
@@ -59,16 +78,10 @@ namespace bubbly {
 /// exponent: each one below 2^1022 agreed; above it, where 1/x is subnormal, none did).
 BUBBLY_HD inline double normal_reciprocal(double x) {
 #if defined(__CUDA_ARCH__)
-  double r0;
-  asm("rcp.approx.ftz.f64 %0, %1;" : "=d"(r0) : "d"(x));
-  // The fast path's own start: the approximation's high word, and for the low word x's high
-  // word offset by 0x300402. With a zero low word instead, one mantissa pattern at every
-  // exponent rounded the other way (the device test's patterns, on an H200).
-  r0 = __hiloint2double(__double2hiint(r0), __double2hiint(x) + 0x300402);
-  double e = __fma_rn(-x, r0, 1.0);
-  e = __fma_rn(e, e, e);
-  const double r1 = __fma_rn(r0, e, r0);
-  return __fma_rn(r1, __fma_rn(-x, r1, 1.0), r1);
+  // The fast path's own start: for the low word x's high word offset by 0x300402. With a zero
+  // low word instead, one mantissa pattern at every exponent rounded the other way (the device
+  // test's patterns, on an H200).
+  return detail::reciprocal_from_start(x, __double2hiint(x) + 0x300402);
 #else
   return 1.0 / x;
 #endif
@@ -84,13 +97,7 @@ BUBBLY_HD inline double normal_reciprocal(double x) {
 /// it to the host's division, to the bit, over the range.
 BUBBLY_HD inline double normal_quotient(double a, double b) {
 #if defined(__CUDA_ARCH__)
-  double r0;
-  asm("rcp.approx.ftz.f64 %0, %1;" : "=d"(r0) : "d"(b));
-  r0 = __hiloint2double(__double2hiint(r0), 1);
-  double e = __fma_rn(r0, -b, 1.0);
-  e = __fma_rn(e, e, e);
-  const double r1 = __fma_rn(r0, e, r0);
-  const double r2 = __fma_rn(r1, __fma_rn(r1, -b, 1.0), r1);
+  const double r2 = detail::reciprocal_from_start(b, 1);  // nvcc's division starts so
   const double q0 = __dmul_rn(a, r2);
   return __fma_rn(r2, __fma_rn(q0, -b, a), q0);
 #else
