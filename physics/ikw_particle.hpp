@@ -184,6 +184,10 @@ struct IkwParticleSystem {
   BUBBLY_HD double power_gas_pressure(double R) const {
     return gas_coef * std::exp(gas_exponent * std::log(R));
   }
+  struct FoldedGasPressure {
+    const IkwParticleSystem* s;
+    BUBBLY_HD double operator()(double R) const { return s->folded_gas_pressure(R); }
+  };
   struct SeriesGasPressure {
     const IkwParticleSystem* s;
     BUBBLY_HD double operator()(double R) const { return s->series_gas_pressure(R); }
@@ -210,11 +214,18 @@ struct IkwParticleSystem {
 
   BUBBLY_HD void rhs(double, const double* y, double* f) const {
     const double R = y[0], Rdot = y[1];
-    // R'' with the series, one stretch of code with no branch in it (the device overlaps its
-    // parts); where the series does not hold, R'' again with the power: folded_gas_pressure's
-    // choice, made after the arithmetic rather than in its middle. The same bits either way.
+#if defined(__CUDA_ARCH__)
+    // On the device: R'' with the series, one stretch of code with no branch in it (the device
+    // overlaps its parts); where the series does not hold, R'' again with the power:
+    // folded_gas_pressure's choice, made after the arithmetic rather than in its middle.
     double a = acceleration(R, Rdot, SeriesGasPressure{this});
     if (!series_holds(R)) a = acceleration(R, Rdot, PowerGasPressure{this});
+#else
+    // On the host the choice in the middle: a second R'' where the series does not hold made
+    // the seed's 2-core run 1.38 times slower (docs/gpu-tuning-log.md, "The host's right-hand
+    // side"). The same bits either way.
+    const double a = acceleration(R, Rdot, FoldedGasPressure{this});
+#endif
     f[0] = Rdot;
     f[1] = a;
   }
