@@ -221,9 +221,10 @@ struct IkwParticleSystem {
     double a = acceleration(R, Rdot, SeriesGasPressure{this});
     if (!series_holds(R)) a = acceleration(R, Rdot, PowerGasPressure{this});
 #else
-    // On the host the choice in the middle: a second R'' where the series does not hold made
-    // the seed's 2-core runs 1.39 to 1.45 times slower (docs/gpu-tuning-log.md, "The host's
-    // right-hand side"). The same bits either way.
+    // On the host the choice in the middle: with a second R'' where the series does not hold,
+    // rhs() was no longer inlined into the integrators, and the seed's 2-core runs took 1.39
+    // to 1.45 times as long (docs/gpu-tuning-log.md, "The host's right-hand side"). The same
+    // bits either way.
     const double a = acceleration(R, Rdot, FoldedGasPressure{this});
 #endif
     f[0] = Rdot;
