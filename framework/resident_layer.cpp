@@ -365,11 +365,12 @@ class EngineFor final : public ResidentLayer::Engine {
     a.K3 = store_.data("K3");
     a.t3 = store_.data("t3");
     a.Kdot = store_.data("Kdot");
-    double** doubles[] = {&a.acc,        &a.drho,        &a.pr2,           &a.inv_rho2,
-                          &a.x0,         &a.v0,          &a.rho0,          &a.rate,
-                          &a.near_force, &a.ambient_acc, &a.ambient_power, &a.bubble_t,
-                          &a.K_start,    &a.p_start,     &a.c_start,       &a.p_gas_start,
-                          &a.Kdot_before};
+    double** doubles[] = {&a.acc,         &a.drho,        &a.pr2,           &a.inv_rho2,
+                          &a.x0,          &a.v0,          &a.rho0,          &a.rate,
+                          &a.near_force,  &a.ambient_acc, &a.ambient_power, &a.bubble_t,
+                          &a.K_start,     &a.p_start,     &a.c_start,       &a.p_gas_start,
+                          &a.Kdot_before, &a.x_mid,       &a.v_mid,         &a.rho_mid,
+                          &a.R_half,      &a.Rdot_half,   &a.h_half};
     doubles_.resize(std::size(doubles));
     for (std::size_t k = 0; k < std::size(doubles); ++k) {
       doubles_[k].assign(n, 0.0);

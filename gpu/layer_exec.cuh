@@ -147,6 +147,15 @@ struct DeviceCounters {
   __device__ void count(int slot, long long v) {
     counts[slot] += static_cast<unsigned long long>(v);
   }
+  /// The counters kept in local memory (volatile: not in registers held across the bubble
+  /// step between keep and restore), and set back to them (a phase taken again).
+  volatile unsigned long long kept[layer_stat_count];
+  __device__ void keep_counts() {
+    for (int k = 0; k < layer_stat_count; ++k) kept[k] = counts[k];
+  }
+  __device__ void restore_counts() {
+    for (int k = 0; k < layer_stat_count; ++k) counts[k] = kept[k];
+  }
   __device__ void add_counts(unsigned long long* totals) {
     for (int k = 0; k < layer_stat_count; ++k)
       if (counts[k]) atomicAdd(totals + k, counts[k]), counts[k] = 0;

@@ -97,6 +97,9 @@ struct LayerScalars {
   /// Whether the last order by (cell, index) was still sorted at the sweep that checked it: 1
   /// from the predictor's phase, lowered to 0 by any item that found its successor out of order.
   int order_kept;
+  /// Whether every particle's corrected state was admissible: 1 from the predictor's phase,
+  /// lowered to 0 by any particle whose corrected state is not (sph_admissible).
+  int corrected_ok;
   unsigned long long outer_count;  ///< entries of LayerArrays::outer (0 between sweeps)
   unsigned long long stats[layer_stat_count];
   unsigned long long event_count;
@@ -136,6 +139,14 @@ struct LayerArrays {
   /// The closure's values before the predictor's phase evaluated it at the midpoint, for
   /// undoing that phase where a bubble of it fails (the CPU stops before its hydrodynamics).
   double *K_start, *p_start, *c_start, *p_gas_start;
+  /// The predictor-corrector's midpoint state, which its sweep reads (midpoint_view): x, v and
+  /// rho keep the step's start until the corrector writes its end over them, so that a
+  /// particle's corrector need not wait for the other particles' sweeps to have read it.
+  double *x_mid, *v_mid, *rho_mid;
+  /// A bubble's state before the predictor-corrector's second half-step, which its phase
+  /// takes before the sweep's order is known to have held (layer_run_to): for taking it
+  /// again where the order broke.
+  double *R_half, *Rdot_half, *h_half;
   int *neighbours, *cell, *by_cell, *slot, *by_x, *entered, *outer;
   /// Each particle's place in by_x (its inverse), and for the closure's pass, which finishes
   /// the stage-2 particles in place: whether it finished particle i (1, or 2 where the filter
@@ -311,6 +322,14 @@ struct HostExec {
     const auto u = static_cast<unsigned long long>(v);
     counts[slot] += u;
     if (slot == layer_rhs && u > phase_rhs) phase_rhs = u;
+  }
+  /// The counters kept, and set back to what was kept (a phase taken again).
+  unsigned long long kept[layer_stat_count] = {};
+  void keep_counts() {
+    for (int k = 0; k < layer_stat_count; ++k) kept[k] = counts[k];
+  }
+  void restore_counts() {
+    for (int k = 0; k < layer_stat_count; ++k) counts[k] = kept[k];
   }
   void flush(unsigned long long* totals) {
     for (int k = 0; k < layer_stat_count; ++k) totals[k] += counts[k], counts[k] = 0;
@@ -597,50 +616,60 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL detail::CellFrame layer_cells(
 
 /// The momentum and / or continuity sweep with the wall, and for momentum the outer surface
 /// (SphHydro::sweep<Momentum, Continuity>), over the cell list of frame f in the last order by
-/// (cell, index), each particle's cell worked out from its position where it is needed. A
-/// continuity sweep leaves the accelerations, the neighbour counts, the bound's mu and the
+/// (cell, index), each particle's cell worked out from its position where it is needed, in its
+/// parts: the wall list's count (count_near, by the lead, before the sums), each particle's
+/// sums (pair_sums, reduced to the bound's maxima by the caller's phase) and the boundary sums
+/// (finish, by the lead, after that phase's barrier). layer_sweep takes them in one phase;
+/// the predictor-corrector's step takes the sums in the phase of its corrector (layer_run_to).
+/// A continuity sweep leaves the accelerations, the neighbour counts, the bound's mu and the
 /// boundary forces as the last momentum sweep left them; a momentum sweep leaves the density
 /// rates, and takes the fastest signal speed with its bound's mu.
 ///
 /// CheckOrder: the order is the last step's, not yet checked against these positions. Each
 /// particle keeps its cell (A.cell) and the item at its sorted position checks its successor;
 /// any item out of order lowers A.s->order_kept, and the caller sorts and sweeps again.
-template <bool Momentum = true, bool Continuity = true, bool CheckOrder = false, class Exec,
-          class Kernel, class Medium>
-BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_sweep(Exec& ex, const LayerModel<Kernel, Medium>& M,
-                                                    const LayerArrays& A,
-                                                    const detail::CellFrame& frame) {
-  const long n = M.n;
-  const auto& rule = M.pair;
-  const auto cell = [&](int j) { return frame.cell(A.x[j]); };
-  // The mirror wall takes the particles within the kernel's reach of x = 0 in the cell
-  // list's order (CellList::for_each_below): the particles of the cells up to `reach`, in
-  // sorted order, with x < radius. (x < radius puts a particle in a cell up to `reach`, so
-  // x < radius alone decides who is in the list.)
-  long reach = static_cast<long>((M.radius - frame.origin) * frame.inv_cell);
-  if (reach > frame.dims - 1) reach = frame.dims - 1;
-  const auto for_each_near = [&](auto&& f) {  // f(list position, particle)
+template <bool Momentum, bool Continuity, bool CheckOrder, class Exec, class Kernel, class Medium>
+struct LayerSweep {
+  Exec& ex;
+  const LayerModel<Kernel, Medium>& M;
+  const LayerArrays& A;
+  const detail::CellFrame& frame;
+
+  BUBBLY_HD BUBBLY_INLINED_IN_KERNEL int cell(int j) const { return frame.cell(A.x[j]); }
+  /// The mirror wall takes the particles within the kernel's reach of x = 0 in the cell
+  /// list's order (CellList::for_each_below): the particles of the cells up to `reach`, in
+  /// sorted order, with x < radius. (x < radius puts a particle in a cell up to `reach`, so
+  /// x < radius alone decides who is in the list.) f(list position, particle).
+  template <class F>
+  BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void for_each_near(F&& f) const {
+    long reach = static_cast<long>((M.radius - frame.origin) * frame.inv_cell);
+    if (reach > frame.dims - 1) reach = frame.dims - 1;
     if (reach < 0) return;
     int k = 0;
-    for (long s = 0; s < n && cell(A.by_cell[s]) <= reach; ++s) {
+    for (long s = 0; s < M.n && cell(A.by_cell[s]) <= reach; ++s) {
       const int j = A.by_cell[s];
       if (A.x[j] < M.radius) f(k++, j);
     }
-  };
-  if constexpr (Momentum)
-    ex.lead([&] {
+  }
+  /// The wall list's length, by the lead before the sums (finish reads it).
+  BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void count_near() const {
+    if constexpr (Momentum) {
       int count = 0;
       for_each_near([&](int, int) { ++count; });
       A.s->near_count = count;
-    });
-  // The ambient on the outer boundary (SphHydro::outer_surface_sweep) acts on the particles
-  // within the kernel's reach of the outermost one: each sums its own over the same pairs, in
-  // the same loop (the free end's warp would otherwise walk its candidates twice, and the
-  // sweep waits for it), adds it after its pairs and its images as the CPU adds them, and
-  // lists itself for the sums, its place in the list taken first so that the atomic's
-  // latency passes under the loop.
-  const double reach_lo = frame.x_hi - M.radius;
-  const auto pair_sums = [&](long il) {
+    }
+  }
+  /// Particle i's sums over its pairs and images: its rates, and {its pairs' largest mu, its
+  /// signal speed} for the bound. The ambient on the outer boundary
+  /// (SphHydro::outer_surface_sweep) acts on the particles within the kernel's reach of the
+  /// outermost one: each sums its own over the same pairs, in the same loop (the free end's
+  /// warp would otherwise walk its candidates twice, and the sweep waits for it), adds it
+  /// after its pairs and its images as the CPU adds them, and lists itself for the sums, its
+  /// place in the list taken first so that the atomic's latency passes under the loop.
+  BUBBLY_HD BUBBLY_INLINED_IN_KERNEL MaxPair pair_sums(long il) const {
+    const long n = M.n;
+    const auto& rule = M.pair;
+    const double reach_lo = frame.x_hi - M.radius;
     const int i = static_cast<int>(il);
     double a[1] = {0.0}, drho = 0.0, mu = 0.0, amb[1] = {0.0};
     const double xi = A.x[i], vi = A.v[i];
@@ -663,7 +692,8 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_sweep(Exec& ex, const LayerModel<K
       }
     }
     long b, e;
-    detail::candidate_range(A, n, slot, ci, cell, b, e);
+    detail::candidate_range(
+        A, n, slot, ci, [&](int j) { return cell(j); }, b, e);
     for (long s = b; s < e; ++s) {
       const int j = A.by_cell[s];
       const double dx[1] = {xi - A.x[j]};
@@ -720,17 +750,13 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_sweep(Exec& ex, const LayerModel<K
     }
     if constexpr (Continuity) A.drho[i] = drho;
     return MaxPair{mu, si.c};
-  };
-  if constexpr (!Momentum) {
-    ex.for_each(n, pair_sums);
-    return;
   }
-  const MaxPair bound = ex.max_pair(n, {0.0, 0.0}, pair_sums);
-  // The boundary sums by one thread, without a barrier of their own: they read what the sweep
-  // wrote and no later phase changes (the listed particles' masses, ambient accelerations and
-  // power shares, the wall particles' forces), and only this thread reads what they write (the
-  // impulses, layer_add_impulses) before the step's end.
-  ex.lead([&] {
+  /// The boundary sums by one thread, the lead, after the sums' barrier, without one of their
+  /// own: they read what the sums wrote and no later phase changes (the listed particles'
+  /// masses, ambient accelerations and power shares, the wall particles' forces), and only
+  /// this thread reads what they write (the impulses, layer_add_impulses) before the step's
+  /// end.
+  BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void finish(MaxPair bound) const {
     A.s->mu_max = bound.a;
     A.s->c_max = bound.b;
     double force = 0.0;
@@ -756,7 +782,23 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_sweep(Exec& ex, const LayerModel<K
     A.s->ambient_force = ambient_force;
     A.s->ambient_power = power;
     // The boundary impulses of the step are added by the same thread (layer_predict).
-  });
+  }
+};
+
+/// The sweep of LayerSweep in one phase over the particles in index order.
+template <bool Momentum = true, bool Continuity = true, bool CheckOrder = false, class Exec,
+          class Kernel, class Medium>
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_sweep(Exec& ex, const LayerModel<Kernel, Medium>& M,
+                                                    const LayerArrays& A,
+                                                    const detail::CellFrame& frame) {
+  const LayerSweep<Momentum, Continuity, CheckOrder, Exec, Kernel, Medium> sweep{ex, M, A, frame};
+  if constexpr (!Momentum) {
+    ex.for_each(M.n, [&](long i) { sweep.pair_sums(i); });
+    return;
+  }
+  ex.lead([&] { sweep.count_near(); });
+  const MaxPair bound = ex.max_pair(M.n, {0.0, 0.0}, [&](long i) { return sweep.pair_sums(i); });
+  ex.lead([&] { sweep.finish(bound); });
 }
 
 /// The extremes of x after f(i) has moved each particle (one phase).
@@ -816,68 +858,82 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL bool layer_hydro_verlet(Exec& ex,
   });
 }
 
-/// The predictor-corrector's step of the hydrodynamics (SphHydro::step_predictor_corrector)
-/// up to its corrector: the predictor, the cell list, the sweep, the impulses, in two phases.
-/// The predictor's phase also takes each particle's pressure for the sweep at the midpoint
-/// (layer_prepare_one: the closure reads the particle's own state alone), and the sweep bins
-/// the particles itself: it works out each one's cell from its position where it needs it,
-/// sweeps in the last step's order by (cell, index) and checks that order on the way; where it
-/// no longer holds (the seed's first 0.2 ms never broke it), the order is sorted and the sweep
-/// taken again. The CPU builds its cell list and evaluates the closure before it sweeps, which
-/// comes to the same arithmetic.
+/// The layer as the predictor-corrector's sweep sees it: the midpoint's x, v and rho in place
+/// of the state's, every other array the same.
+BUBBLY_HD inline LayerArrays midpoint_view(const LayerArrays& A) {
+  LayerArrays mid = A;
+  mid.x = A.x_mid;
+  mid.v = A.v_mid;
+  mid.rho = A.rho_mid;
+  return mid;
+}
+
+/// The predictor-corrector's step of the hydrodynamics (SphHydro::step_predictor_corrector) in
+/// its parts, which layer_run_to takes in two phases with the bubble steps: the predictor of
+/// one particle (layer_predict_one, in the first bubble step's phase), the sweep at the
+/// midpoint (LayerSweep::pair_sums) and the corrector (layer_correct), both in the second
+/// bubble step's phase, and the boundary impulses. The predictor's phase also takes each
+/// particle's pressure for the sweep at the midpoint (layer_prepare_one: the closure reads the
+/// particle's own state alone), and the sweep bins the particles itself: it works out each
+/// one's cell from its position where it needs it, sweeps in the last step's order by (cell,
+/// index) and checks that order on the way; where it no longer holds (the seed's first 0.2 ms
+/// never broke it), the order is sorted and that phase taken again. The CPU builds its cell
+/// list and evaluates the closure before it sweeps, which comes to the same arithmetic.
 ///
-/// The corrector is layer_correct, per particle, in the phase that also takes the second bubble
-/// half-step (layer_run_to). The caller may have taken the first bubble step in the predictor's
-/// phase (a pass with no barrier of its own): returns false where a bubble of it failed, the
-/// step then undone to the state after the bubble steps, where the CPU stops (the predictor
-/// keeps the start values, the closure's are kept for this).
+/// A run's first step sweeps first, at the start state (layer_first_rates), after its bubble
+/// steps.
 template <class Exec, class Kernel, class Medium>
-BUBBLY_HD BUBBLY_INLINED_IN_KERNEL bool layer_predict(Exec& ex, const LayerModel<Kernel, Medium>& M,
-                                                      const LayerArrays& A, const WorkOrder& order,
-                                                      double dt) {
-  const long n = M.n;
-  if (!A.s->have_rates) {
-    layer_sweep(ex, M, A, layer_cells(ex, M, A, layer_move(ex, M, A, [](long) {})));
-    ex.lead([&] { A.s->have_rates = 1; });
-  }
-  const double half = 0.5 * dt;
-  ex.lead([&] { A.s->order_kept = 1; });  // lowered in the sweep, read after its barrier
-  // In the work order, as the bubble step before it in the same phase (layer_run_to).
-  const MaxPair x_range = ex.max_pair(order.n, no_positions(), [&](long slot) {
-    const long i = order.particle(slot);
-    if (i < 0) return no_positions();
-    midpoint_predict(A.x[i], A.v[i], A.x0[i], A.v0[i], A.acc[i], half);
-    A.rho0[i] = A.rho[i];
-    A.rho[i] += half * A.drho[i];
-    // Kept after the closure, so that the stores do not wait for these loads before it.
-    const double K = A.K[i], p = A.p[i], c = A.c[i], p_gas = A.p_gas[i];
-    layer_prepare_one(ex, M, A, i);
-    A.K_start[i] = K;
-    A.p_start[i] = p;
-    A.c_start[i] = c;
-    A.p_gas_start[i] = p_gas;
-    return MaxPair{-A.x[i], A.x[i]};
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_first_rates(Exec& ex,
+                                                          const LayerModel<Kernel, Medium>& M,
+                                                          const LayerArrays& A) {
+  layer_sweep(ex, M, A, layer_cells(ex, M, A, layer_move(ex, M, A, [](long) {})));
+  ex.lead([&] { A.s->have_rates = 1; });
+}
+
+/// The predictor of particle i over a half-step `half`, with its closure at the midpoint:
+/// the midpoint goes into its own arrays (midpoint_view), x, v and rho keep the start and
+/// x0, v0 and rho0 a copy of it, and the closure's values before it are kept for undoing it
+/// where a bubble of the phase failed (layer_predicted). Returns {-x, x} at the midpoint.
+template <class Exec, class Kernel, class Medium>
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL MaxPair layer_predict_one(Exec& ex,
+                                                             const LayerModel<Kernel, Medium>& M,
+                                                             const LayerArrays& A,
+                                                             const LayerArrays& mid, long i,
+                                                             double half) {
+  double x = A.x[i], v = A.v[i], x_start, v_start;
+  midpoint_predict(x, v, x_start, v_start, A.acc[i], half);
+  A.x0[i] = x_start;
+  A.v0[i] = v_start;
+  A.x_mid[i] = x;
+  A.v_mid[i] = v;
+  const double rho = A.rho[i];
+  A.rho0[i] = rho;
+  A.rho_mid[i] = rho + half * A.drho[i];
+  // Kept after the closure, so that the stores do not wait for these loads before it.
+  const double K = A.K[i], p = A.p[i], c = A.c[i], p_gas = A.p_gas[i];
+  layer_prepare_one(ex, M, mid, i);
+  A.K_start[i] = K;
+  A.p_start[i] = p;
+  A.c_start[i] = c;
+  A.p_gas_start[i] = p_gas;
+  return MaxPair{-x, x};
+}
+
+/// After the predictor's phase: false where a bubble of it failed, the closure's values then
+/// undone, so that the layer is at the state after the bubble steps, where the CPU stops
+/// before its hydrodynamics (x, v and rho are the start's still).
+template <class Exec, class Kernel, class Medium>
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL bool layer_predicted(Exec& ex,
+                                                        const LayerModel<Kernel, Medium>& M,
+                                                        const LayerArrays& A) {
+  if (!layer_bubble_failure(ex, M, A)) return true;
+  ex.for_each(M.n, [&](long i) {
+    A.K[i] = A.K_start[i];
+    A.p[i] = A.p_start[i];
+    A.c[i] = A.c_start[i];
+    A.p_gas[i] = A.p_gas_start[i];
   });
-  if (layer_bubble_failure(ex, M, A)) {
-    ex.for_each(n, [&](long i) {
-      A.x[i] = A.x0[i];
-      A.v[i] = A.v0[i];
-      A.rho[i] = A.rho0[i];
-      A.K[i] = A.K_start[i];
-      A.p[i] = A.p_start[i];
-      A.c[i] = A.c_start[i];
-      A.p_gas[i] = A.p_gas_start[i];
-    });
-    return false;
-  }
-  const detail::CellFrame frame = cell_frame(M, A, x_range);
-  layer_sweep<true, true, true>(ex, M, A, frame);
-  if (!A.s->order_kept) {
-    layer_sort_cells(ex, A, n);
-    layer_sweep(ex, M, A, frame);
-  }
-  ex.lead([&] { layer_add_impulses(*A.s, dt); });  // the thread that summed the forces
-  return true;
+  return false;
 }
 
 /// The predictor-corrector's corrector of particle i; whether its state is admissible.
@@ -1067,12 +1123,12 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_check(Exec& ex, const LayerModel<K
 /// another step's events (stopped_for_events: drain it and call again). Strang splitting:
 /// bubbles dt/2, hydrodynamics dt, bubbles dt/2 (Lie: bubbles dt, hydrodynamics dt).
 ///
-/// A step takes 4 barriers (Strang, cell order unchanged, no foam): bubbles dt/2 with the
-/// predictor, the pressure at the midpoint and the extremes of x; the pair sweep with the
-/// binning, the wall and the outer surface (layer_predict); corrector with bubbles dt/2 (one
-/// thread taking the boundary sums); closure with the stage changes and the next step's ring
-/// rate (layer_finish_gas). Verlet takes 9 (layer_hydro_verlet), its first bubble step a
-/// phase of its own.
+/// A step takes 3 barriers (Strang, cell order unchanged, no foam): bubbles dt/2 with the
+/// predictor, the pressure at the midpoint and the extremes of x (layer_predict_one); the pair
+/// sweep with the binning, the wall and the outer surface (LayerSweep), with each particle's
+/// corrector and bubbles dt/2 (one thread taking the boundary sums after it); closure with the
+/// stage changes and the next step's ring rate (layer_finish_gas). Verlet takes 9
+/// (layer_hydro_verlet), its first bubble step a phase of its own.
 template <class Method, class Exec, class Kernel, class Medium>
 BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_run_to(Exec& ex, const LayerModel<Kernel, Medium>& M,
                                                      const LayerArrays& A, double target,
@@ -1122,41 +1178,94 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_run_to(Exec& ex, const LayerModel<
       });
       if (M.strang && layer_bubble_failure(ex, M, A)) break;
     } else {
-      // The predictor-corrector. Both bubble half-steps go through the one call site of the
-      // pass below, a loop of two that the device compiler keeps rolled: the kernel then
-      // holds one copy of the integrator on the step's path, not two (a small scene's warps
-      // wait a quarter of their time for instructions, docs/gpu-tuning-log.md). The first is in
-      // the predictor's phase with no barrier of its own (the predictor takes the same
-      // particles on the same threads), but for a run's first step, whose rates are swept
-      // first at the state after the bubble steps; the second follows each particle's
-      // corrector in the corrector's phase.
+      // The predictor-corrector, in two phases. Both bubble half-steps go through the one
+      // call site of the phase below, a loop of two that the device compiler keeps rolled:
+      // the kernel then holds one copy of the integrator on the step's path, not two (a small
+      // scene's warps wait a quarter of their time for instructions, docs/gpu-tuning-log.md).
+      // The first phase takes each particle's first bubble step and its predictor (but for
+      // a run's first step, whose bubbles take a phase of their own and whose rates are swept
+      // first at the state after them); the second takes each particle's sweep at the
+      // midpoint, its corrector and its second bubble step, on the same thread. The corrector
+      // writes x, v and rho, which no sweep reads (they read the midpoint's arrays), so it
+      // need not wait for the other particles' sweeps. Whether the sweep's order held is known
+      // only after the phase's barrier: where it broke, the second bubble step is undone
+      // (its state and counters as they were before it), the order sorted and the phase taken
+      // again, which gives the CPU's arithmetic.
       const bool in_predictor = A.s->have_rates != 0;
-      bool stopped = false, bad = false;
+      if (!in_predictor) {
+        if (layer_bubbles<Method>(ex, M, A, t, first_dt)) break;
+        layer_first_rates(ex, M, A);
+      }
+      const LayerArrays mid = midpoint_view(A);
+      detail::CellFrame frame{};
+      const LayerSweep<true, true, true, Exec, Kernel, Medium> sweep{ex, M, mid, frame};
+      // Lowered in the second phase, read after its barrier.
+      ex.lead([&] {
+        A.s->order_kept = 1;
+        A.s->corrected_ok = 1;
+      });
+      bool stopped = false;
 #if defined(__CUDA_ARCH__)
 #pragma unroll 1
 #endif
       for (int half = 0; half < 2; ++half) {
         const bool bubbles = half == 0 ? in_predictor : M.strang;
         const double tb = half == 0 ? t : t + 0.5 * dt, dtb = half == 0 ? first_dt : 0.5 * dt;
-        ex.pass(order.n, [&](long slot) {
-          const long i = order.particle(slot);
-          if (i < 0) return;
-          if (half == 1 && !layer_correct(A, i, dt)) bad = true;
-          if (bubbles) layer_bubble<Method>(ex, M, A, i, tb, dtb);
-        });
-        if (half == 1) break;
-        if (!in_predictor && layer_bubbles<Method>(ex, M, A, t, first_dt)) {
-          stopped = true;
-          break;
+        const MaxPair none = half == 0 ? no_positions() : MaxPair{0.0, 0.0};
+        if (half == 1) {
+          ex.lead([&] { sweep.count_near(); });
+          if (bubbles) ex.keep_counts();
         }
-        if (!layer_predict(ex, M, A, order, dt)) {
-          stopped = true;
-          break;
+        const MaxPair r = ex.max_pair(order.n, none, [&](long slot) {
+          const long i = order.particle(slot);
+          if (i < 0) return none;
+          MaxPair out = none;
+          if (half == 1) {
+            out = sweep.pair_sums(i);
+            if (!layer_correct(A, i, dt)) ex.lower(&A.s->corrected_ok, 0);
+            if (bubbles) {
+              A.R_half[i] = A.R[i];
+              A.Rdot_half[i] = A.Rdot[i];
+              A.h_half[i] = A.h_bubble[i];
+            }
+          }
+          if (bubbles) layer_bubble<Method>(ex, M, A, i, tb, dtb);
+          if (half == 0) out = layer_predict_one(ex, M, A, mid, i, 0.5 * dt);
+          return out;
+        });
+        if (half == 0) {
+          if (!layer_predicted(ex, M, A)) {
+            stopped = true;
+            break;
+          }
+          frame = cell_frame(M, mid, r);
+          continue;
+        }
+        ex.lead([&] { sweep.finish(r); });
+        if (!A.s->order_kept) {  // the same in every thread, after the barrier
+          // The second bubble step undone, in a phase: after its barrier every thread has
+          // read the flags that the lead then raises again, and the sort's barriers come
+          // before the phase that lowers them.
+          ex.for_each(order.n, [&](long slot) {
+            const long i = order.particle(slot);
+            if (i < 0 || !bubbles) return;
+            A.R[i] = A.R_half[i];
+            A.Rdot[i] = A.Rdot_half[i];
+            A.h_bubble[i] = A.h_half[i];
+          });
+          if (bubbles) ex.restore_counts();
+          ex.lead([&] {
+            A.s->order_kept = 1;
+            A.s->corrected_ok = 1;
+            A.s->bubble_failed = static_cast<int>(M.n);
+          });
+          layer_sort_cells(ex, A, M.n);
+          --half;  // the second phase again, in the sorted order
         }
       }
       if (stopped) break;
-      // This thread's particles were corrected in the pass: their flag, reduced.
-      invalid = ex.any(order.n, [&](long) { return bad; });
+      ex.lead([&] { layer_add_impulses(*A.s, dt); });  // the thread that summed the forces
+      invalid = A.s->corrected_ok == 0;
       if (M.strang && layer_bubble_failure(ex, M, A)) break;
     }
     const double t_new = next.lands ? target : t + dt;

@@ -197,22 +197,24 @@ TEST_CASE("resident layer: a bubble that fails stops both at the same state", "[
 TEST_CASE("resident layer: a broken cell order is sorted and swept again, to the same bits",
           "[resident]") {
   // The sweep takes the last step's order by (cell, index) and checks it on the way
-  // (gpu::layer_predict); the seed's particles keep that order, so the check never fails
-  // there. Two entries of the emulation's order swapped stand in for two particles that
-  // changed places: the next step's sweep must find the order broken, sort it (one
-  // transposition pass and one that finds nothing: 4 barriers), place the particles (1) and
-  // sweep again (1). The CPU builds its cell list every step: it is the reference.
+  // (gpu::LayerSweep, in the corrector's phase of gpu::layer_run_to); the seed's particles keep
+  // that order, so the check never fails there. Two entries of the emulation's order swapped
+  // stand in for two particles that changed places: the next step's sweep must find the order
+  // broken, undo that phase's second bubble step (1 barrier), sort the order (one
+  // transposition pass and one that finds nothing: 4), place the particles (1) and take the
+  // phase again (1). The CPU builds its cell list every step: it is the reference, counters
+  // included.
   Pair p(seed(5e-5, 1e-2));
   p.run(500);
   p.emulated.resident_layer()->emulate_broken_cell_order(200);
   p.run(1000);
-  CHECK(p.difference() == 0.0);
+  check_same(p, "seed L/1000, the cell order broken at step 500");
   ParticleSimulation plain(seed(5e-5, 1e-2));  // the same two calls, the order left alone
   plain.emulate_resident_layer();
   plain.run_quiet(500);
   plain.run_quiet(1000);
   CHECK(p.emulated.resident_layer()->emulated_barriers() ==
-        plain.resident_layer()->emulated_barriers() + 6);
+        plain.resident_layer()->emulated_barriers() + 7);
 }
 
 TEST_CASE("resident layer: a broken order by x is sorted and the foam's rates taken again",
@@ -277,7 +279,7 @@ TEST_CASE("resident layer: Verlet steps, the same bits as the operators", "[resi
   CHECK(Pair::stage_rows(stages.cpu).size() > 2);
 }
 
-TEST_CASE("resident layer: a step takes 4 barriers, a Verlet step 9", "[resident]") {
+TEST_CASE("resident layer: a step takes 3 barriers, a Verlet step 9", "[resident]") {
   // Each barrier is a synchronisation of every thread on the device, a step's fixed cost for a
   // small scene (gpu/README.md). The seed's early steps have no foam and keep the cell order
   // (the particles do not cross), and no output time falls among them, so steps 501 to 1000
@@ -288,7 +290,7 @@ TEST_CASE("resident layer: a step takes 4 barriers, a Verlet step 9", "[resident
       return s.resident_layer()->emulated_barriers();
     });
   };
-  CHECK(barriers({}, 1000) - barriers({}, 500) == 500 * 4);
+  CHECK(barriers({}, 1000) - barriers({}, 500) == 500 * 3);
   const std::vector<std::string> verlet{"sph.time_integrator=\"verlet\"", "sph.cfl=1"};
   CHECK(barriers(verlet, 1000) - barriers(verlet, 500) == 500 * 9);
 }
