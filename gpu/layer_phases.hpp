@@ -1219,9 +1219,11 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_run_to(Exec& ex, const LayerModel<
         const MaxPair r = ex.max_pair(order.n, none, [&](long slot) {
           const long i = order.particle(slot);
           if (i < 0) return none;
-          MaxPair out = none;
+          // Of the sweep's pair, only its mu is held across the bubble step: its other value
+          // is the particle's signal speed, which the bubble step leaves in A.c.
+          double mu = 0.0;
           if (half == 1) {
-            out = sweep.pair_sums(i);
+            mu = sweep.pair_sums(i).a;
             if (!layer_correct(A, i, dt)) ex.lower(&A.s->corrected_ok, 0);
             if (bubbles) {
               A.R_half[i] = A.R[i];
@@ -1230,8 +1232,8 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_run_to(Exec& ex, const LayerModel<
             }
           }
           if (bubbles) layer_bubble<Method>(ex, M, A, i, tb, dtb);
-          if (half == 0) out = layer_predict_one(ex, M, A, mid, i, 0.5 * dt);
-          return out;
+          if (half == 0) return layer_predict_one(ex, M, A, mid, i, 0.5 * dt);
+          return MaxPair{mu, A.c[i]};
         });
         if (half == 0) {
           if (!layer_predicted(ex, M, A)) {
