@@ -9,8 +9,9 @@
 # OUT_DIR/K_ROUND.json (K the binary's place in the list), prints each run's wall time as it
 # ends, then per binary the wall times, their median, the steps and energy_gain (the builds
 # should agree on both where their CPU arithmetic is the same), and whether the output files of
-# the first round are the first binary's byte for byte (summary.json aside). Debian's python3
-# alone.
+# the first round are the first binary's byte for byte (summary.json aside). Prints, and writes
+# as OUT_DIR/topology.txt, the threads that share a core with cpu0 and with cpu1 ("0" and "1":
+# two cores). Debian's python3 alone.
 set -uo pipefail
 [ $# -ge 3 ] || { sed -n 2,3p "$0" >&2; exit 2; }
 out=$1
@@ -22,6 +23,10 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 binaries=("$@")
 count=${#binaries[@]}
+# Whether cores 0 and 1 are two cores or two threads of one decides what "2 cores" measures.
+for c in 0 1; do
+  echo "cpu$c: threads of its core $(cat /sys/devices/system/cpu/cpu$c/topology/thread_siblings_list 2> /dev/null || echo unknown)"
+done | tee "$out/topology.txt"
 for ((r = 1; r <= rounds; ++r)); do
   for ((j = 0; j < count; ++j)); do
     k=$(((j + r - 1) % count))

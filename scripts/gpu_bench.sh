@@ -28,6 +28,8 @@ work=$(mktemp -d)  # the runs' folders; only their summaries go to OUT_DIR
 sanitizer=/usr/local/cuda/bin/compute-sanitizer
 nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader | tee "$out/device.txt"
 lscpu | grep "Model name" | tee -a "$out/device.txt"
+# The seed's 2-core run is pinned to cpu0 and cpu1: two cores, or two threads of one?
+echo "threads of cpu0's core: $(cat /sys/devices/system/cpu/cpu0/topology/thread_siblings_list 2> /dev/null), of cpu1's: $(cat /sys/devices/system/cpu/cpu1/topology/thread_siblings_list 2> /dev/null)" | tee -a "$out/device.txt"
 git rev-parse --short HEAD 2>/dev/null | tee -a "$out/device.txt"
 
 part() {  # seconds, name, command...
