@@ -1197,6 +1197,7 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_run_to(Exec& ex, const LayerModel<
         layer_first_rates(ex, M, A);
       }
       const LayerArrays mid = midpoint_view(A);
+      // The sweep holds the frame by reference: the first phase's extremes of x set it.
       detail::CellFrame frame{};
       const LayerSweep<true, true, true, Exec, Kernel, Medium> sweep{ex, M, mid, frame};
       // Lowered in the second phase, read after its barrier.
