@@ -241,6 +241,11 @@ class EngineFor final : public ResidentLayer::Engine {
                        per_step(static_cast<double>(*slowest)));
       out.emplace_back(fmt::format("gpu_barrier_{:02}_slowest_warp", k),
                        static_cast<double>(slowest - work));
+      // Each warp's own, for telling apart the warps that hold bubbles from those that hold
+      // the foam's closures (the work order puts them on different warps).
+      for (int w = 0; w < counted; ++w)
+        out.emplace_back(fmt::format("gpu_barrier_{:02}_warp_{:02}_cycles_per_step", k, w),
+                         per_step(static_cast<double>(work[w])));
     }
 #else
     (void)out;

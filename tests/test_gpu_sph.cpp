@@ -13,6 +13,7 @@
 // where there is no device.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdio>
@@ -344,6 +345,16 @@ TEST_CASE("gpu sph: the phase timing gives each phase's warps in the cluster", "
     CHECK(slowest <= 1.05 * phase);
     CHECK(value(p + "slowest_warp") >= 0.0);
     CHECK(value(p + "slowest_warp") < warps);
+    // Each warp's own: the slowest is the largest of them, the mean their mean.
+    double most = -1.0, sum = 0.0;
+    for (int w = 0; w < static_cast<int>(warps); ++w) {
+      const double own = value(fmt::format("{}warp_{:02}_cycles_per_step", p, w));
+      CHECK(own >= 0.0);
+      most = std::max(most, own);
+      sum += own;
+    }
+    CHECK(most == slowest);
+    CHECK(std::abs(sum / warps - mean) <= 1e-9 * mean);
   }
 }
 
