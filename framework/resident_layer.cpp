@@ -374,6 +374,7 @@ class EngineFor final : public ResidentLayer::Engine {
                           &a.x0,          &a.v0,          &a.rho0,          &a.rate,
                           &a.near_force,  &a.ambient_acc, &a.ambient_power, &a.bubble_t,
                           &a.K_start,     &a.p_start,     &a.c_start,       &a.p_gas_start,
+                          &a.K_end,       &a.p_end,       &a.c_end,         &a.p_gas_end,
                           &a.Kdot_before, &a.x_mid,       &a.v_mid,         &a.rho_mid,
                           &a.R_half,      &a.Rdot_half,   &a.h_half};
     doubles_.resize(std::size(doubles));

@@ -139,6 +139,9 @@ struct LayerArrays {
   /// The closure's values before the predictor's phase evaluated it at the midpoint, for
   /// undoing that phase where a bubble of it fails (the CPU stops before its hydrodynamics).
   double *K_start, *p_start, *c_start, *p_gas_start;
+  /// A stage-2 particle's closure at the step's end, taken in the corrector's phase by the
+  /// thread that corrected it (layer_close_foam_ahead), for the closure's pass to store.
+  double *K_end, *p_end, *c_end, *p_gas_end;
   /// The predictor-corrector's midpoint state, which its sweep reads (midpoint_view): x, v and
   /// rho keep the step's start until the corrector writes its end over them, so that a
   /// particle's corrector need not wait for the other particles' sweeps to have read it.
@@ -427,6 +430,28 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_closure(Exec& ex, const LayerModel
                                                       const LayerArrays& A, long i) {
   layer_store_closure(ex, A, i,
                       three_stage_point(M.law, A.stage[i], A.rho[i], A.R[i], A.p[i], A.K[i]));
+}
+
+/// A stage-2 particle's closure at the end state, taken after its corrector in the phase that
+/// corrects it, by the same thread: it reads the particle's own end state alone (a foam
+/// particle's second bubble step changes nothing), and there its warp, which holds no bubbles
+/// (layer_work_order), waits for the bubble warps' second half-step, whereas in the closure's
+/// pass the foam's closure, an iteration (foam_equilibrium), lengthened the phase for every
+/// warp. Kept apart, for the pass to store: where a bubble of the corrector's phase fails, the
+/// run stops before the pass, as the CPU stops before its closure, and where that phase is
+/// taken again (the sweep's order broke) so is this, from the same start (A.p and A.K are
+/// written only by the pass).
+template <class Exec, class Kernel, class Medium>
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_close_foam_ahead(Exec& ex,
+                                                               const LayerModel<Kernel, Medium>& M,
+                                                               const LayerArrays& A, long i) {
+  if (A.stage[i] != stage_foam) return;
+  const ThreeStagePoint q = three_stage_point(M.law, stage_foam, A.rho[i], A.R[i], A.p[i], A.K[i]);
+  ex.closure_evaluations(q.evaluations);
+  A.K_end[i] = q.K;
+  A.p_end[i] = q.p;
+  A.c_end[i] = q.c;
+  A.p_gas_end[i] = q.p_gas;
 }
 
 /// The ring rate of a bubble (bubble_ring_rate) at a particle's state if it bounds the step: a
@@ -961,7 +986,7 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL double layer_finish_gas(Exec& ex,
                                                            const LayerModel<Kernel, Medium>& M,
                                                            const LayerArrays& A,
                                                            const WorkOrder& order, double t,
-                                                           long step) {
+                                                           long step, bool foam_closed_ahead) {
   const long n = M.n;
   // The filter's weight (an exp and a division) only where there is foam to filter, from the
   // last time read here: the lead writes the new one after the first pass.
@@ -1025,7 +1050,10 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL double layer_finish_gas(Exec& ex,
     }
     if (by_x_checked) A.foam_finished[i] = 0;
     if (entered == 2) A.entered[i] = 1;  // came back at the last step: filter from now
-    const ThreeStagePoint q = three_stage_point(M.law, stage, rho, R, p_last, K_last);
+    const ThreeStagePoint q =
+        foam_closed_ahead && stage == stage_foam
+            ? ThreeStagePoint{A.K_end[i], A.p_end[i], A.c_end[i], A.p_gas_end[i]}
+            : three_stage_point(M.law, stage, rho, R, p_last, K_last);
     layer_store_closure(ex, A, i, q);
     const bool to_foam = leaves_bubbles(stage, q.K, M.K_switch);
     if (to_foam) layer_switch_stage(ex, M, A, i, stage_foam, t, step, 0);
@@ -1234,7 +1262,9 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_run_to(Exec& ex, const LayerModel<
           }
           if (bubbles) layer_bubble<Method>(ex, M, A, i, tb, dtb);
           if (half == 0) return layer_predict_one(ex, M, A, mid, i, 0.5 * dt);
-          return MaxPair{mu, A.c[i]};
+          const double c = A.c[i];  // the midpoint's, which the closure ahead leaves
+          layer_close_foam_ahead(ex, M, A, i);
+          return MaxPair{mu, c};
         });
         if (half == 0) {
           if (!layer_predicted(ex, M, A)) {
@@ -1277,7 +1307,7 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_run_to(Exec& ex, const LayerModel<
       A.s->last_dt = dt;
       A.s->steps = steps + 1;
     });
-    ring_rate = layer_finish_gas(ex, M, A, order, t_new, steps + 1);
+    ring_rate = layer_finish_gas(ex, M, A, order, t_new, steps + 1, !M.verlet);
     layer_check(ex, M, A, invalid);
     if (next.lands) break;
   }

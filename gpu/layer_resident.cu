@@ -34,7 +34,8 @@ void for_each_member(Fn&& fn) {
                  &L::stage, &L::K, &L::p_gas, &L::K3, &L::t3, &L::Kdot, &L::acc, &L::drho,
                  &L::pr2, &L::inv_rho2, &L::x0, &L::v0, &L::rho0, &L::rate, &L::near_force,
                  &L::ambient_acc, &L::ambient_power, &L::bubble_t, &L::K_start, &L::p_start,
-                 &L::c_start, &L::p_gas_start, &L::Kdot_before, &L::x_mid, &L::v_mid,
+                 &L::c_start, &L::p_gas_start, &L::K_end, &L::p_end, &L::c_end,
+                 &L::p_gas_end, &L::Kdot_before, &L::x_mid, &L::v_mid,
                  &L::rho_mid, &L::R_half, &L::Rdot_half, &L::h_half})
     fn(f);
   for (auto f : {&L::neighbours, &L::cell, &L::by_cell, &L::slot, &L::by_x, &L::entered,
