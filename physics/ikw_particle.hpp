@@ -232,26 +232,31 @@ struct IkwParticleSystem {
   }
 
   BUBBLY_HD void jacobian(double, const double* y, double* J) const {
+    // The divisions by normal_quotient, the host's division to the bit: at an admissible state
+    // R, 1 - K, rho_l and the pressures are normal, and the device, spared the division's
+    // range test and slow path, overlaps the independent ones (the layer's ring rate takes
+    // this Jacobian for every bubbly particle at every step's end).
     const double R = y[0], Rdot = y[1];
     const double K = concentration(R);
     const double one_minus_K = 1.0 - K;
-    const double rho_l = rho / one_minus_K;
+    const double rho_l = normal_quotient(rho, one_minus_K);
     const double p = tait_pressure(tait, rho_l);
     const double c2 =
         tait.c0 * tait.c0 * tait_power(normal_reciprocal(one_minus_K), 1);  // dp/drho_l
     const double p_g = folded_gas_pressure(R);
     const double p_B = bubble_wall_pressure(wall, p_g, R, Rdot);
-    const double A_over_rho_l = (p_B - p) / rho_l;
-    const double a = (A_over_rho_l - 1.5 * Rdot * Rdot) / R;
+    const double A_over_rho_l = normal_quotient(p_B - p, rho_l);
+    const double a = normal_quotient(A_over_rho_l - 1.5 * Rdot * Rdot, R);
     // The liquid around a growing bubble is compressed: drho_l/dR = rho_l 3K / (R (1 - K)).
-    const double log_slope = 3.0 * K / (R * one_minus_K);
+    const double log_slope = normal_quotient(3.0 * K, R * one_minus_K);
     const double dA_dR =
         bubble_wall_pressure_dR(wall, polytropic_gas_pressure_slope(gas, R, p_g), R, Rdot) -
         c2 * rho_l * log_slope;
     J[0] = 0.0;
     J[1] = 1.0;
-    J[2] = (dA_dR / rho_l - A_over_rho_l * log_slope - a) / R;
-    J[3] = (wall_quotient(bubble_wall_pressure_dRdot(wall, R), rho_l) - 3.0 * Rdot) / R;
+    J[2] = normal_quotient(normal_quotient(dA_dR, rho_l) - A_over_rho_l * log_slope - a, R);
+    J[3] =
+        normal_quotient(wall_quotient(bubble_wall_pressure_dRdot(wall, R), rho_l) - 3.0 * Rdot, R);
   }
 
   BUBBLY_HD bool admissible(const double* y) const {

@@ -22,7 +22,7 @@ BUBBLY_HD inline double polytropic_gas_pressure(const PolytropicGas& g, double R
 /// dp_g/dR at radius R, given p_g = polytropic_gas_pressure(g, R) (saves a second pow).
 BUBBLY_HD inline double polytropic_gas_pressure_slope(const PolytropicGas& g, double R,
                                                       double p_g) {
-  return -3.0 * g.gamma * p_g / R;
+  return normal_quotient(-3.0 * g.gamma * p_g, R);  // both normal for a bubble
 }
 
 /// d^2 p_g / dR^2 at radius R, given p_g.
