@@ -140,7 +140,7 @@ struct LayerArrays {
   /// undoing that phase where a bubble of it fails (the CPU stops before its hydrodynamics).
   double *K_start, *p_start, *c_start, *p_gas_start;
   /// A stage-2 particle's closure at the step's end, taken in the corrector's phase by the
-  /// thread that corrected it (layer_close_foam_ahead), for the closure's pass to store.
+  /// thread that corrected it (layer_close_in_phase), for the closure's pass to store.
   double *K_end, *p_end, *c_end, *p_gas_end;
   /// The predictor-corrector's midpoint state, which its sweep reads (midpoint_view): x, v and
   /// rho keep the step's start until the corrector writes its end over them, so that a
@@ -430,28 +430,6 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_closure(Exec& ex, const LayerModel
                                                       const LayerArrays& A, long i) {
   layer_store_closure(ex, A, i,
                       three_stage_point(M.law, A.stage[i], A.rho[i], A.R[i], A.p[i], A.K[i]));
-}
-
-/// A stage-2 particle's closure at the end state, taken after its corrector in the phase that
-/// corrects it, by the same thread: it reads the particle's own end state alone (a foam
-/// particle's second bubble step changes nothing), and there its warp, which holds no bubbles
-/// (layer_work_order), waits for the bubble warps' second half-step, whereas in the closure's
-/// pass the foam's closure, an iteration (foam_equilibrium), lengthened the phase for every
-/// warp. Kept apart, for the pass to store: where a bubble of the corrector's phase fails, the
-/// run stops before the pass, as the CPU stops before its closure, and where that phase is
-/// taken again (the sweep's order broke) so is this, from the same start (A.p and A.K are
-/// written only by the pass).
-template <class Exec, class Kernel, class Medium>
-BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_close_foam_ahead(Exec& ex,
-                                                               const LayerModel<Kernel, Medium>& M,
-                                                               const LayerArrays& A, long i) {
-  if (A.stage[i] != stage_foam) return;
-  const ThreeStagePoint q = three_stage_point(M.law, stage_foam, A.rho[i], A.R[i], A.p[i], A.K[i]);
-  ex.closure_evaluations(q.evaluations);
-  A.K_end[i] = q.K;
-  A.p_end[i] = q.p;
-  A.c_end[i] = q.c;
-  A.p_gas_end[i] = q.p_gas;
 }
 
 /// The ring rate of a bubble (bubble_ring_rate) at a particle's state if it bounds the step: a
@@ -895,11 +873,11 @@ BUBBLY_HD inline LayerArrays midpoint_view(const LayerArrays& A) {
 
 /// The predictor-corrector's step of the hydrodynamics (SphHydro::step_predictor_corrector) in
 /// its parts, which layer_run_to takes in two phases with the bubble steps: the predictor of
-/// one particle (layer_predict_one, in the first bubble step's phase), the sweep at the
+/// one particle (layer_close_in_phase, in the first bubble step's phase), the sweep at the
 /// midpoint (LayerSweep::pair_sums) and the corrector (layer_correct), both in the second
 /// bubble step's phase, and the boundary impulses. The predictor's phase also takes each
-/// particle's pressure for the sweep at the midpoint (layer_prepare_one: the closure reads the
-/// particle's own state alone), and the sweep bins the particles itself: it works out each
+/// particle's pressure for the sweep at the midpoint (layer_close_in_phase: the closure reads
+/// the particle's own state alone), and the sweep bins the particles itself: it works out each
 /// one's cell from its position where it needs it, sweeps in the last step's order by (cell,
 /// index) and checks that order on the way; where it no longer holds (the seed's first 0.2 ms
 /// never broke it), the order is sorted and that phase taken again. The CPU builds its cell
@@ -915,33 +893,71 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_first_rates(Exec& ex,
   ex.lead([&] { A.s->have_rates = 1; });
 }
 
-/// The predictor of particle i over a half-step `half`, with its closure at the midpoint:
-/// the midpoint goes into its own arrays (midpoint_view), x, v and rho keep the start and
-/// x0, v0 and rho0 a copy of it, and the closure's values before it are kept for undoing it
-/// where a bubble of the phase failed (layer_predicted). Returns {-x, x} at the midpoint.
+/// The end of particle i's work in a phase of the predictor-corrector (layer_run_to), with the
+/// phase's closure, at one call site for both phases: the device keeps the loop over the two
+/// rolled, and so one copy of the closure, the foam's iteration with it, on the step's path.
+/// - Phase 0: the predictor over a half-step `half`, with the closure at the midpoint. The
+///   midpoint goes into its own arrays (midpoint_view), x, v and rho keep the start and x0,
+///   v0 and rho0 a copy of it, and the closure's values before it are kept for undoing it
+///   where a bubble of the phase failed (layer_predicted). Returns {-x, x} at the midpoint.
+/// - Phase 1, after the corrector and the second bubble step: a stage-2 particle's closure at
+///   the end state, kept apart (K_end, ...) for the closure's pass to store. It reads the
+///   particle's own end state alone (a foam particle's bubble step changes nothing), and here
+///   its warp, which holds no bubbles (layer_work_order), waits for the bubble warps' second
+///   half-step, whereas in the closure's pass the foam's iteration (foam_equilibrium) made
+///   every warp wait for it. Where a bubble of this phase fails, the run stops before the
+///   pass, as the CPU stops before its closure; where the phase is taken again (the sweep's
+///   order broke), so is this, from the same start (A.p and A.K are written by the pass
+///   alone). Returns {mu, c}, c the midpoint's signal speed, which this leaves.
 template <class Exec, class Kernel, class Medium>
-BUBBLY_HD BUBBLY_INLINED_IN_KERNEL MaxPair layer_predict_one(Exec& ex,
-                                                             const LayerModel<Kernel, Medium>& M,
-                                                             const LayerArrays& A,
-                                                             const LayerArrays& mid, long i,
-                                                             double half) {
-  double x = A.x[i], v = A.v[i], x_start, v_start;
-  midpoint_predict(x, v, x_start, v_start, A.acc[i], half);
-  A.x0[i] = x_start;
-  A.v0[i] = v_start;
-  A.x_mid[i] = x;
-  A.v_mid[i] = v;
-  const double rho = A.rho[i];
-  A.rho0[i] = rho;
-  A.rho_mid[i] = rho + half * A.drho[i];
-  // Kept after the closure, so that the stores do not wait for these loads before it.
-  const double K = A.K[i], p = A.p[i], c = A.c[i], p_gas = A.p_gas[i];
-  layer_prepare_one(ex, M, mid, i);
-  A.K_start[i] = K;
-  A.p_start[i] = p;
-  A.c_start[i] = c;
-  A.p_gas_start[i] = p_gas;
-  return MaxPair{-x, x};
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL MaxPair layer_close_in_phase(Exec& ex,
+                                                                const LayerModel<Kernel, Medium>& M,
+                                                                const LayerArrays& A, long i,
+                                                                int phase, double half, double mu) {
+  const double stage = A.stage[i];
+  double x = 0.0, rho = A.rho[i], K = 0.0, p = 0.0, c = 0.0, p_gas = 0.0;
+  if (phase == 0) {
+    double v = A.v[i], x_start, v_start;
+    x = A.x[i];
+    midpoint_predict(x, v, x_start, v_start, A.acc[i], half);
+    A.x0[i] = x_start;
+    A.v0[i] = v_start;
+    A.x_mid[i] = x;
+    A.v_mid[i] = v;
+    A.rho0[i] = rho;
+    rho = rho + half * A.drho[i];
+    A.rho_mid[i] = rho;
+    // Kept after the closure, so that the stores do not wait for these loads before it.
+    K = A.K[i];
+    p = A.p[i];
+    p_gas = A.p_gas[i];
+  }
+  c = A.c[i];
+  if (phase == 0 || stage == stage_foam) {
+    const ThreeStagePoint q = three_stage_point(M.law, stage, rho, A.R[i], A.p[i], A.K[i]);
+    ex.closure_evaluations(q.evaluations);
+    if (phase != 0) {
+      A.K_end[i] = q.K;
+      A.p_end[i] = q.p;
+      A.c_end[i] = q.c;
+      A.p_gas_end[i] = q.p_gas;
+      return MaxPair{mu, c};
+    }
+    // The pressure for the sweep at the midpoint (layer_prepare_one).
+    A.K[i] = q.K;
+    A.p[i] = q.p;
+    A.c[i] = q.c;
+    A.p_gas[i] = q.p_gas;
+    const double inv_rho2 = 1.0 / (rho * rho);
+    A.pr2[i] = (q.p - M.pressure_reference) * inv_rho2;
+    A.inv_rho2[i] = inv_rho2;
+    A.K_start[i] = K;
+    A.p_start[i] = p;
+    A.c_start[i] = c;
+    A.p_gas_start[i] = p_gas;
+    return MaxPair{-x, x};
+  }
+  return MaxPair{mu, c};
 }
 
 /// After the predictor's phase: false where a bubble of it failed, the closure's values then
@@ -1154,9 +1170,10 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_check(Exec& ex, const LayerModel<K
 /// bubbles dt/2, hydrodynamics dt, bubbles dt/2 (Lie: bubbles dt, hydrodynamics dt).
 ///
 /// A step takes 3 barriers (Strang, cell order unchanged, no foam): bubbles dt/2 with the
-/// predictor, the pressure at the midpoint and the extremes of x (layer_predict_one); the pair
-/// sweep with the binning, the wall and the outer surface (LayerSweep), with each particle's
-/// corrector and bubbles dt/2 (one thread taking the boundary sums after it); closure with the
+/// predictor, the pressure at the midpoint and the extremes of x (layer_close_in_phase); the
+/// pair sweep with the binning, the wall and the outer surface (LayerSweep), with each
+/// particle's corrector, bubbles dt/2 and a foam particle's closure at the end state (one
+/// thread taking the boundary sums after it); closure with the
 /// stage changes and the next step's ring rate (layer_finish_gas). Verlet takes 9
 /// (layer_hydro_verlet), its first bubble step a phase of its own.
 template <class Method, class Exec, class Kernel, class Medium>
@@ -1263,10 +1280,7 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_run_to(Exec& ex, const LayerModel<
             }
           }
           if (bubbles) layer_bubble<Method>(ex, M, A, i, tb, dtb);
-          if (half == 0) return layer_predict_one(ex, M, A, mid, i, 0.5 * dt);
-          const double c = A.c[i];  // the midpoint's, which the closure ahead leaves
-          layer_close_foam_ahead(ex, M, A, i);
-          return MaxPair{mu, c};
+          return layer_close_in_phase(ex, M, A, i, half, 0.5 * dt, mu);
         });
         if (half == 0) {
           if (!layer_predicted(ex, M, A)) {
