@@ -998,7 +998,7 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL bool layer_correct(const LayerArrays& A, long
 /// stage 2 in the pass is marked (entered = 2) and not finished in it: its filter starts at the
 /// next step, as on the CPU, where it was not in stage 2 when the loop came to it. With
 /// `foam_closed_ahead` (the predictor-corrector's step) the stage-2 particles' closures were
-/// taken in the corrector's phase (layer_close_foam_ahead), and the pass stores them.
+/// taken in the corrector's phase (layer_close_in_phase), and the pass stores them.
 template <class Exec, class Kernel, class Medium>
 BUBBLY_HD BUBBLY_INLINED_IN_KERNEL double layer_finish_gas(Exec& ex,
                                                            const LayerModel<Kernel, Medium>& M,
