@@ -473,29 +473,38 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_switch_stage(Exec& ex,
                       p_before, A.p[i]};
 }
 
-/// The bubble step of particle i over [t, t + dt] (GasPhaseOperator::advance): a stage-1
-/// particle's rho-frozen system integrated by Method, stage-3 K by its law. A failure is
-/// recorded for layer_bubble_failure to report.
+/// What a particle's bubble step reads of its own state.
+struct BubbleStart {
+  double stage, rho, R, Rdot, h, p_gas;
+};
+/// Every load the step needs, issued together before the stage decides whether it is taken
+/// (each particle has all of them): one wait for memory instead of four in a row, which the
+/// compiler left behind the stage's test and the density's divisions.
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL BubbleStart layer_bubble_start(const LayerArrays& A, long i) {
+  return {A.stage[i], A.rho[i], A.R[i], A.Rdot[i], A.h_bubble[i], A.p_gas[i]};
+}
+
+/// The bubble step of particle i over [t, t + dt] (GasPhaseOperator::advance) from its state
+/// `b`: a stage-1 particle's rho-frozen system integrated by Method, stage-3 K by its law
+/// (stored, and into K). A failure is recorded for layer_bubble_failure to report. Returns the
+/// radius it leaves.
 template <class Method, class Exec, class Kernel, class Medium>
-BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_bubble(Exec& ex, const LayerModel<Kernel, Medium>& M,
-                                                     const LayerArrays& A, long i, double t,
-                                                     double dt) {
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL double layer_bubble_from(Exec& ex,
+                                                            const LayerModel<Kernel, Medium>& M,
+                                                            const LayerArrays& A, long i,
+                                                            const BubbleStart& b, double& K,
+                                                            double t, double dt) {
   static_assert(Medium::size == 2, "the layer carries (R, R') per particle");
-  // Every load the step needs, issued together before the stage decides whether it is taken
-  // (each particle has all of them): one wait for memory instead of four in a row, which the
-  // compiler left behind the stage's test and the density's divisions.
-  const double stage = A.stage[i], rho = A.rho[i], R = A.R[i], p_gas = A.p_gas[i];
-  const double Rdot = A.Rdot[i], h_start = A.h_bubble[i];
-  if (stage == stage_bubbly) {
+  if (b.stage == stage_bubbly) {
     // Its gas pressure taken about the step's first radius, as the CPU's batch takes it, with
     // the closure's p_g there rather than a power of its own: every bubble step starts from
     // the radius of the particle's last closure (the end of the last step's, or the one after
     // the first half-step, in every splitting and integrator; a run's first from the host's
     // fields, the CPU's closure), whose p_g is the power about() would take, to the bit.
     // tests/test_resident_layer.cpp holds the layer to the CPU's bits.
-    const Medium sys = M.law.medium.at_density(rho).about(R, p_gas);
-    double y[Medium::size] = {R, Rdot};
-    double h = h_start;
+    const Medium sys = M.law.medium.at_density(b.rho).about(b.R, b.p_gas);
+    double y[Medium::size] = {b.R, b.Rdot};
+    double h = b.h;
     ode::Stats st;
     const ode::Outcome o = Method::integrate(sys, t, t + dt, y, h, M.tol, M.ctl, st);
     A.R[i] = y[0];
@@ -512,10 +521,23 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_bubble(Exec& ex, const LayerModel<
       A.bubble_status[i] = static_cast<int>(o.status);
       ex.lower(&A.s->bubble_failed, static_cast<int>(i));
     }
-  } else if (stage == stage_lone) {
-    // Stage 3: K by its law, exactly (not integrated), from the moment the stage began.
-    A.K[i] = stage3_concentration(M.hyperbolic, A.K3[i], A.Kdot[i], t + dt - A.t3[i], M.k_cap);
+    return y[0];
   }
+  if (b.stage == stage_lone) {
+    // Stage 3: K by its law, exactly (not integrated), from the moment the stage began.
+    K = stage3_concentration(M.hyperbolic, A.K3[i], A.Kdot[i], t + dt - A.t3[i], M.k_cap);
+    A.K[i] = K;
+  }
+  return b.R;
+}
+
+/// The same from the particle's stored state.
+template <class Method, class Exec, class Kernel, class Medium>
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_bubble(Exec& ex, const LayerModel<Kernel, Medium>& M,
+                                                     const LayerArrays& A, long i, double t,
+                                                     double dt) {
+  double K = 0.0;
+  layer_bubble_from<Method>(ex, M, A, i, layer_bubble_start(A, i), K, t, dt);
 }
 
 /// After the barrier that ends a phase of bubble steps: whether a bubble failed (the same in
@@ -670,6 +692,15 @@ struct LayerSweep {
   /// after its pairs and its images as the CPU adds them, and lists itself for the sums, its
   /// place in the list taken first so that the atomic's latency passes under the loop.
   BUBBLY_HD BUBBLY_INLINED_IN_KERNEL MaxPair pair_sums(long il) const {
+    const PairSums r = sums(il);
+    return MaxPair{r.mu, r.c};
+  }
+  /// The same with the rates it stores (acc and drho, each 0 where not swept), for a caller
+  /// that goes on with them on the same thread.
+  struct PairSums {
+    double mu, c, acc, drho;
+  };
+  BUBBLY_HD BUBBLY_INLINED_IN_KERNEL PairSums sums(long il) const {
     const long n = M.n;
     const auto& rule = M.pair;
     const double reach_lo = frame.x_hi - M.radius;
@@ -752,7 +783,7 @@ struct LayerSweep {
       A.neighbours[i] = count;
     }
     if constexpr (Continuity) A.drho[i] = drho;
-    return MaxPair{mu, si.c};
+    return PairSums{mu, si.c, acc, drho};
   }
   /// The boundary sums by one thread, the lead, after the sums' barrier, without one of their
   /// own: they read what the sums wrote and no later phase changes (the listed particles'
@@ -893,6 +924,14 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_first_rates(Exec& ex,
   ex.lead([&] { A.s->have_rates = 1; });
 }
 
+/// What layer_close_in_phase reads of a particle's own state besides its bubble's.
+struct ClosureStart {
+  double x, v, acc, drho, K, p, c;
+};
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL ClosureStart layer_closure_start(const LayerArrays& A, long i) {
+  return {A.x[i], A.v[i], A.acc[i], A.drho[i], A.K[i], A.p[i], A.c[i]};
+}
+
 /// The end of particle i's work in a phase of the predictor-corrector (layer_run_to), with the
 /// phase's closure, at one call site for both phases: the device keeps the loop over the two
 /// rolled, and so one copy of the closure, the foam's iteration with it, on the step's path.
@@ -909,32 +948,30 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_first_rates(Exec& ex,
 ///   pass, as the CPU stops before its closure; where the phase is taken again (the sweep's
 ///   order broke), so is this, from the same start (A.p and A.K are written by the pass
 ///   alone). Returns {mu, c}, c the midpoint's signal speed, which this leaves.
+/// The particle's state comes from the phase's start (`b`, `own`), with rho the density the
+/// closure's phase starts from (the step's start in phase 0, the corrector's end in phase 1),
+/// and R and K those its bubble step left.
 template <class Exec, class Kernel, class Medium>
-BUBBLY_HD BUBBLY_INLINED_IN_KERNEL MaxPair layer_close_in_phase(Exec& ex,
-                                                                const LayerModel<Kernel, Medium>& M,
-                                                                const LayerArrays& A, long i,
-                                                                int phase, double half, double mu) {
-  const double stage = A.stage[i];
-  double x = 0.0, rho = A.rho[i], K = 0.0, p = 0.0, c = 0.0, p_gas = 0.0;
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL MaxPair
+layer_close_in_phase(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A, long i,
+                     int phase, double half, double mu, const BubbleStart& b, double rho, double R,
+                     double K, const ClosureStart& own) {
+  const double stage = b.stage, c = own.c;
+  double x = 0.0;
   if (phase == 0) {
-    double v = A.v[i], x_start, v_start;
-    x = A.x[i];
-    midpoint_predict(x, v, x_start, v_start, A.acc[i], half);
+    double v = own.v, x_start, v_start;
+    x = own.x;
+    midpoint_predict(x, v, x_start, v_start, own.acc, half);
     A.x0[i] = x_start;
     A.v0[i] = v_start;
     A.x_mid[i] = x;
     A.v_mid[i] = v;
     A.rho0[i] = rho;
-    rho = rho + half * A.drho[i];
+    rho = rho + half * own.drho;
     A.rho_mid[i] = rho;
-    // Kept after the closure, so that the stores do not wait for these loads before it.
-    K = A.K[i];
-    p = A.p[i];
-    p_gas = A.p_gas[i];
   }
-  c = A.c[i];
   if (phase == 0 || stage == stage_foam) {
-    const ThreeStagePoint q = three_stage_point(M.law, stage, rho, A.R[i], A.p[i], A.K[i]);
+    const ThreeStagePoint q = three_stage_point(M.law, stage, rho, R, own.p, K);
     ex.closure_evaluations(q.evaluations);
     if (phase != 0) {
       A.K_end[i] = q.K;
@@ -952,9 +989,9 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL MaxPair layer_close_in_phase(Exec& ex,
     A.pr2[i] = (q.p - M.pressure_reference) * inv_rho2;
     A.inv_rho2[i] = inv_rho2;
     A.K_start[i] = K;
-    A.p_start[i] = p;
+    A.p_start[i] = own.p;
     A.c_start[i] = c;
-    A.p_gas_start[i] = p_gas;
+    A.p_gas_start[i] = b.p_gas;
     return MaxPair{-x, x};
   }
   return MaxPair{mu, c};
@@ -977,11 +1014,28 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL bool layer_predicted(Exec& ex,
   return false;
 }
 
-/// The predictor-corrector's corrector of particle i; whether its state is admissible.
-BUBBLY_HD BUBBLY_INLINED_IN_KERNEL bool layer_correct(const LayerArrays& A, long i, double dt) {
-  midpoint_correct(A.x[i], A.v[i], A.x0[i], A.v0[i], A.acc[i], dt, 0.5 * dt);
-  A.rho[i] = A.rho0[i] + dt * A.drho[i];
-  return sph_admissible(A.rho[i], A.v[i]);
+/// The predictor-corrector's start values of particle i (layer_close_in_phase's x0, v0, rho0).
+struct CorrectorStart {
+  double x0, v0, rho0;
+};
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL CorrectorStart layer_corrector_start(const LayerArrays& A,
+                                                                        long i) {
+  return {A.x0[i], A.v0[i], A.rho0[i]};
+}
+
+/// The predictor-corrector's corrector of particle i from its start values and its rates at
+/// the midpoint; its end density, and in `admissible` whether its state is admissible.
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL double layer_correct(const LayerArrays& A, long i,
+                                                        const CorrectorStart& s, double acc,
+                                                        double drho, double dt, bool& admissible) {
+  double x = 0.0, v = 0.0;
+  midpoint_correct(x, v, s.x0, s.v0, acc, dt, 0.5 * dt);
+  const double rho = s.rho0 + dt * drho;
+  A.x[i] = x;
+  A.v[i] = v;
+  A.rho[i] = rho;
+  admissible = sph_admissible(rho, v);
+  return rho;
 }
 
 /// After a complete step (GasPhaseOperator::finish_step at the new time t, step `step`): the
@@ -1267,20 +1321,31 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_run_to(Exec& ex, const LayerModel<
         const MaxPair r = ex.max_pair(order.n, none, [&](long slot) {
           const long i = order.particle(slot);
           if (i < 0) return none;
-          // Of the sweep's pair, only its mu is held across the bubble step: its other value
-          // is the particle's signal speed, which the bubble step leaves in A.c.
+          // The particle's own state that the phase reads after its first stores, loaded
+          // together at the phase's start: the compiler may not move a load past a store to
+          // another array (they might alias), so each of the corrector, the bubble step and
+          // the closure would otherwise wait for memory again behind the stores before it.
+          BubbleStart b = layer_bubble_start(A, i);
+          const ClosureStart own = layer_closure_start(A, i);
+          // Of the sweep's sums, only mu is held across the bubble step: the signal speed is
+          // the particle's, which the bubble step leaves in A.c.
           double mu = 0.0;
           if (half == 1) {
-            mu = sweep.pair_sums(i).a;
-            if (!layer_correct(A, i, dt)) ex.lower(&A.s->corrected_ok, 0);
+            const CorrectorStart start = layer_corrector_start(A, i);
+            const auto sums = sweep.sums(i);
+            mu = sums.mu;
+            bool admissible = true;
+            b.rho = layer_correct(A, i, start, sums.acc, sums.drho, dt, admissible);
+            if (!admissible) ex.lower(&A.s->corrected_ok, 0);
             if (bubbles) {
-              A.R_half[i] = A.R[i];
-              A.Rdot_half[i] = A.Rdot[i];
-              A.h_half[i] = A.h_bubble[i];
+              A.R_half[i] = b.R;
+              A.Rdot_half[i] = b.Rdot;
+              A.h_half[i] = b.h;
             }
           }
-          if (bubbles) layer_bubble<Method>(ex, M, A, i, tb, dtb);
-          return layer_close_in_phase(ex, M, A, i, half, 0.5 * dt, mu);
+          double K = own.K;
+          const double R = bubbles ? layer_bubble_from<Method>(ex, M, A, i, b, K, tb, dtb) : b.R;
+          return layer_close_in_phase(ex, M, A, i, half, 0.5 * dt, mu, b, b.rho, R, K, own);
         });
         if (half == 0) {
           if (!layer_predicted(ex, M, A)) {
