@@ -1327,8 +1327,8 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_run_to(Exec& ex, const LayerModel<
           // the closure would otherwise wait for memory again behind the stores before it.
           BubbleStart b = layer_bubble_start(A, i);
           const ClosureStart own = layer_closure_start(A, i);
-          // Of the sweep's sums, only mu is held across the bubble step: the signal speed is
-          // the particle's, which the bubble step leaves in A.c.
+          // Of the sweep's sums, only mu is held across the bubble step: its signal speed is
+          // the particle's own, own.c, which no part of the phase changes.
           double mu = 0.0;
           if (half == 1) {
             const CorrectorStart start = layer_corrector_start(A, i);
