@@ -572,6 +572,15 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL bool layer_bubbles(Exec& ex, const LayerModel
 /// max_pair gives them: {max of -x, max of x}, from -inf.
 BUBBLY_HD inline MaxPair no_positions() { return {-INFINITY, -INFINITY}; }
 
+/// P/rho^2 and 1/rho^2 of particle i, of density rho and pressure p, for a momentum sweep.
+template <class Kernel, class Medium>
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_store_sweep_pressure(
+    const LayerModel<Kernel, Medium>& M, const LayerArrays& A, long i, double rho, double p) {
+  const double inv_rho2 = 1.0 / (rho * rho);
+  A.pr2[i] = (p - M.pressure_reference) * inv_rho2;
+  A.inv_rho2[i] = inv_rho2;
+}
+
 /// The pressure of particle i at its state for a momentum sweep (SphHydro::prepare_momentum):
 /// the closure and P/rho^2; returns its signal speed.
 template <class Exec, class Kernel, class Medium>
@@ -579,9 +588,7 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL double layer_prepare_one(Exec& ex,
                                                             const LayerModel<Kernel, Medium>& M,
                                                             const LayerArrays& A, long i) {
   layer_closure(ex, M, A, i);
-  const double inv_rho2 = 1.0 / (A.rho[i] * A.rho[i]);
-  A.pr2[i] = (A.p[i] - M.pressure_reference) * inv_rho2;
-  A.inv_rho2[i] = inv_rho2;
+  layer_store_sweep_pressure(M, A, i, A.rho[i], A.p[i]);
   return A.c[i];
 }
 
@@ -948,15 +955,15 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL ClosureStart layer_closure_start(const LayerA
 ///   pass, as the CPU stops before its closure; where the phase is taken again (the sweep's
 ///   order broke), so is this, from the same start (A.p and A.K are written by the pass
 ///   alone). Returns {mu, c}, c the midpoint's signal speed, which this leaves.
-/// The particle's state comes from the phase's start (`b`, `own`), with rho the density the
+/// The particle's state comes from the phase's start (`b`, `own`), with b.rho the density the
 /// closure's phase starts from (the step's start in phase 0, the corrector's end in phase 1),
 /// and R and K those its bubble step left.
 template <class Exec, class Kernel, class Medium>
-BUBBLY_HD BUBBLY_INLINED_IN_KERNEL MaxPair
-layer_close_in_phase(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A, long i,
-                     int phase, double half, double mu, const BubbleStart& b, double rho, double R,
-                     double K, const ClosureStart& own) {
+BUBBLY_HD BUBBLY_INLINED_IN_KERNEL MaxPair layer_close_in_phase(
+    Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerArrays& A, long i, int phase,
+    double half, double mu, const BubbleStart& b, double R, double K, const ClosureStart& own) {
   const double stage = b.stage, c = own.c;
+  double rho = b.rho;
   double x = 0.0;
   if (phase == 0) {
     double v = own.v, x_start, v_start;
@@ -972,22 +979,17 @@ layer_close_in_phase(Exec& ex, const LayerModel<Kernel, Medium>& M, const LayerA
   }
   if (phase == 0 || stage == stage_foam) {
     const ThreeStagePoint q = three_stage_point(M.law, stage, rho, R, own.p, K);
-    ex.closure_evaluations(q.evaluations);
     if (phase != 0) {
+      ex.closure_evaluations(q.evaluations);
       A.K_end[i] = q.K;
       A.p_end[i] = q.p;
       A.c_end[i] = q.c;
       A.p_gas_end[i] = q.p_gas;
       return MaxPair{mu, c};
     }
-    // The pressure for the sweep at the midpoint (layer_prepare_one).
-    A.K[i] = q.K;
-    A.p[i] = q.p;
-    A.c[i] = q.c;
-    A.p_gas[i] = q.p_gas;
-    const double inv_rho2 = 1.0 / (rho * rho);
-    A.pr2[i] = (q.p - M.pressure_reference) * inv_rho2;
-    A.inv_rho2[i] = inv_rho2;
+    // The pressure for the sweep at the midpoint (layer_prepare_one's, from the values here).
+    layer_store_closure(ex, A, i, q);
+    layer_store_sweep_pressure(M, A, i, rho, q.p);
     A.K_start[i] = K;
     A.p_start[i] = own.p;
     A.c_start[i] = c;
@@ -1345,7 +1347,7 @@ BUBBLY_HD BUBBLY_INLINED_IN_KERNEL void layer_run_to(Exec& ex, const LayerModel<
           }
           double K = own.K;
           const double R = bubbles ? layer_bubble_from<Method>(ex, M, A, i, b, K, tb, dtb) : b.R;
-          return layer_close_in_phase(ex, M, A, i, half, 0.5 * dt, mu, b, b.rho, R, K, own);
+          return layer_close_in_phase(ex, M, A, i, half, 0.5 * dt, mu, b, R, K, own);
         });
         if (half == 0) {
           if (!layer_predicted(ex, M, A)) {
